@@ -1,0 +1,145 @@
+"""The one time loop: output times, step control, failure handling."""
+
+from __future__ import annotations
+
+import math
+import os
+import time as _time
+from dataclasses import dataclass, field
+
+from .errors import SimulationFailed, StepRejected
+
+__all__ = ["run", "integrate", "RunRecord"]
+
+
+@dataclass
+class RunRecord:
+    """What a run produced.
+
+    Attributes
+    ----------
+    times : list of float
+    observations : list of Observation
+    status : {"success", "failed"}
+    message : str
+    steps, rejected : int
+        Elementary steps taken, and steps retried with a smaller dt.
+    wall_time : float
+        Seconds spent in the time loop.
+    last_good : bool
+        True when the final entry is the last good state of a failed run rather
+        than a requested output time.
+    """
+
+    times: list = field(default_factory=list)
+    observations: list = field(default_factory=list)
+    status: str = "success"
+    message: str = ""
+    steps: int = 0
+    rejected: int = 0
+    wall_time: float = 0.0
+    last_good: bool = False
+
+
+def integrate(backend, times, progress=None):
+    """Advance `backend` through the output `times`, landing on each exactly.
+
+    Parameters
+    ----------
+    backend : Backend
+    times : sequence of float
+        Increasing output times (>= 0).
+    progress : callable, optional
+        Called as ``progress(t, t_end)`` after every step.
+
+    Returns
+    -------
+    RunRecord
+        On failure its status is ``"failed"`` and it holds every output reached
+        plus the last good state.
+    """
+    record = RunRecord()
+    state = backend.initial_state()
+    t = 0.0
+    start = _time.perf_counter()
+    t_end = times[-1]
+    try:
+        backend.check(state, t)
+        for t_out in times:
+            while t < t_out:
+                remaining = t_out - t
+                dt_max = backend.max_step(state)
+                while True:
+                    # Equal steps to the output time, never longer than the stable one.
+                    n = max(1, math.ceil(remaining / dt_max * (1.0 - 1e-12)))
+                    dt = remaining / n
+                    try:
+                        new = backend.step(state, dt)
+                        break
+                    except StepRejected as rej:
+                        record.rejected += 1
+                        if not rej.dt_max < dt or record.rejected > 1000:
+                            raise SimulationFailed(
+                                f"step control failed at t = {t:.6g}: {rej.reason}", time=t
+                            ) from None
+                        dt_max = rej.dt_max
+                t_new = t_out if n == 1 else t + dt
+                backend.check(new, t_new)
+                state, t = new, t_new
+                record.steps += backend.steps_per_call()
+                if progress is not None:
+                    progress(t, t_end)
+            record.times.append(t_out)
+            record.observations.append(backend.observe(state))
+    except SimulationFailed as exc:
+        record.status = "failed"
+        record.message = str(exc)
+        if not record.times or record.times[-1] != t:
+            record.times.append(t)
+            record.observations.append(backend.observe(state))
+            record.last_good = True
+    record.wall_time = _time.perf_counter() - start
+    return record
+
+
+def run(scene, solver=None, *, overrides=(), progress=None, raise_on_failure=True, **options):
+    """Run a scene and return its CF-annotated Dataset.
+
+    Parameters
+    ----------
+    scene : Scene or str or os.PathLike
+        A validated scene, or the path of a scene file.
+    solver : str or Backend subclass, optional
+        Overrides ``[solver] name``; options given in the scene that the new
+        backend does not take are dropped.
+    overrides : iterable of str
+        ``"section.key=value"`` items applied when `scene` is a path.
+    progress : callable, optional
+        ``progress(t, t_end)`` after every step.
+    raise_on_failure : bool
+        If True (default) a blown-up run raises `SimulationFailed`, whose
+        `dataset` holds everything computed before the failure; if False the
+        Dataset is returned with ``attrs["run_status"] == "failed"``.
+    **options
+        Backend options as bare magnitudes; they override the scene's.
+
+    Returns
+    -------
+    xarray.Dataset
+    """
+    from .output.dataset import build_dataset
+    from .scene import load_scene
+    from .solvers import Problem, get_solver
+
+    if isinstance(scene, (str, os.PathLike)):
+        scene = load_scene(scene, overrides)
+    backend_cls = get_solver(solver if solver is not None else scene.solver.name)
+    scene_options = dict(scene.solver.options)
+    if backend_cls.name != scene.solver.name:
+        scene_options = {k: v for k, v in scene_options.items() if k in backend_cls.option_names()}
+    backend = backend_cls(Problem.from_scene(scene), **{**scene_options, **options})
+    record = integrate(backend, scene.output.times, progress)
+    ds = build_dataset(scene, backend, record)
+    if record.status != "success" and raise_on_failure:
+        raise SimulationFailed(record.message, time=record.times[-1], dataset=ds)
+    return ds

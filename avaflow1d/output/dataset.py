@@ -1,0 +1,161 @@
+"""Building the CF-annotated Dataset of a run (the only place attributes are set)."""
+
+from __future__ import annotations
+
+import datetime as _dt
+import json
+import math
+
+import numpy as np
+
+from .._version import __version__
+from .attrs import CONVENTIONS, REFERENCES, VARIABLES, attributes, units_for
+
+__all__ = ["build_dataset", "software_versions"]
+
+
+def software_versions():
+    """'name version' of the package and its numerical dependencies."""
+    import importlib.metadata as md
+
+    names = ["numpy", "xarray", "netCDF4", "pint", "scipy"]
+    out = [f"avaflow1d {__version__}"]
+    for n in names:
+        try:
+            out.append(f"{n} {md.version(n)}")
+        except md.PackageNotFoundError:
+            pass
+    return ", ".join(out)
+
+
+def _json(value):
+    def plain(v):
+        if isinstance(v, float) and not math.isfinite(v):
+            return str(v)
+        if isinstance(v, (np.floating, np.integer)):
+            return v.item()
+        return v
+
+    return json.dumps({k: plain(v) for k, v in value.items()}, sort_keys=True, ensure_ascii=True)
+
+
+def build_dataset(scene, backend, record):
+    """The Dataset of a run.
+
+    Parameters
+    ----------
+    scene : Scene
+    backend : Backend
+        The backend that ran (for its grid, options and extra outputs).
+    record : RunRecord
+
+    Returns
+    -------
+    xarray.Dataset
+    """
+    import xarray as xr
+
+    problem = backend.problem
+    physical = scene.physical
+    physics = problem.physics
+    track = physics.track
+    x = problem.centres
+    edges = problem.edges
+    obs = record.observations
+    times = np.asarray(record.times, dtype=float)
+    nt = len(times)
+
+    def A(name):
+        return attributes(name, physical)
+
+    h = np.stack([o.h for o in obs]) if nt else np.zeros((0, len(x)))
+    m = np.stack([o.m for o in obs]) if nt else np.zeros((0, len(x)))
+    h_dry = getattr(backend, "h_dry", 1e-12 * problem.h_scale)
+    wet = h > h_dry
+    u = np.where(wet, m / np.where(wet, h, 1.0), 0.0)
+    dx = problem.dx
+
+    data = {
+        "h": (("time", "x"), h, A("h")),
+        "m": (("time", "x"), m, A("m")),
+        "u": (("time", "x"), u, {**A("u"), "comment": f"0 where h <= {h_dry:.3g}"}),
+        "x_front": (("time",), [o.x_front for o in obs], A("x_front")),
+        "x_tail": (("time",), [o.x_tail for o in obs], A("x_tail")),
+        "mass": (("time",), h.sum(axis=1) * dx, A("mass")),
+        "mass_inflow_left": (("time",), [o.mass_inflow_left for o in obs], A("mass_inflow_left")),
+        "mass_inflow_right": (("time",), [o.mass_inflow_right for o in obs], A("mass_inflow_right")),
+        "zeta": (("x",), np.degrees(track.zeta(x)), A("zeta")),
+        "kappa": (("x",), track.kappa(x), A("kappa")),
+        "z_b": (("x",), track.bed_elevation(x), A("z_b")),
+    }
+    if track.has_basal:
+        data["b"] = (("x",), track.b(x), A("b"))
+    for name, (long_name, kind) in backend.OUTPUTS.items():
+        data[name] = (("time",), [o.scalars.get(name, np.nan) for o in obs],
+                      {"long_name": long_name, "units": units_for(kind, physical)})
+    for name in (obs[0].native if obs else {}):
+        dims, _, spec = obs[0].native[name]
+        values = np.stack([o.native[name][1] for o in obs])
+        data[name] = (("time",) + tuple(dims), values,
+                      {"long_name": spec["long_name"], "units": units_for(spec["kind"], physical)})
+
+    coords = {
+        "x": ("x", x, {**A("x"), "bounds": "x_bounds"}),
+        "time": ("time", times, A("time")),
+    }
+    ds = xr.Dataset(
+        {k: (dims, np.asarray(v, dtype=float), attrs) for k, (dims, v, attrs) in data.items()},
+        coords=coords,
+    )
+    ds["x_bounds"] = (("x", "nv"), np.stack([edges[:-1], edges[1:]], axis=1))
+    ds["x_bounds"].attrs = {}
+    ds.attrs = _global_attributes(scene, backend, record)
+    for name in list(ds.variables):
+        ds[name].encoding["_FillValue"] = None if name in ("x", "time", "x_bounds") else np.nan
+    return ds
+
+
+def _global_attributes(scene, backend, record):
+    now = _dt.datetime.now(_dt.timezone.utc).replace(microsecond=0).isoformat()
+    physics = backend.problem.physics
+    inactive = [E.name for E in _all_effects() if E.name not in physics.active_effects]
+    attrs = {
+        "Conventions": CONVENTIONS,
+        "title": scene.title or f"avaflow1d run of {scene.source or 'a scene'}",
+        "institution": "avaflow1d",
+        "source": f"avaflow1d {__version__}, solver {backend.name}",
+        "history": f"{now}: avaflow1d {__version__} run of {scene.source or '<scene>'} with solver {backend.name}",
+        "references": REFERENCES,
+        "comment": "Savage-Hutter depth-averaged granular flow along a 1-D track",
+        "scene_units": scene.units,
+        "scene_json": scene.to_json(),
+        "scene_sha256": scene.sha256,
+        "avaflow1d_version": __version__,
+        "software_versions": software_versions(),
+        "solver_name": backend.name,
+        "solver_cfl": float(backend.problem.cfl),
+        "solver_options": _json(backend.options),
+        "active_effects": " ".join(physics.active_effects),
+        "inactive_effects": " ".join(inactive),
+        "earth_pressure_k_act": float(physics.k_act),
+        "earth_pressure_k_pass": float(physics.k_pass),
+        "run_status": record.status,
+        "run_message": record.message,
+        "run_steps": int(record.steps),
+        "run_rejected_steps": int(record.rejected),
+        "run_wall_time_s": float(record.wall_time),
+    }
+    if record.last_good:
+        attrs["run_last_good_time"] = float(record.times[-1])
+    if not scene.physical:
+        attrs["scaling"] = (
+            "dimensionless: x = L x', h = H h', t = sqrt(L/g) t', u = sqrt(g L) u'; "
+            f"eps = H/L = {scene.eps:g}, lambda = L/R = {scene.lam:g}"
+        )
+    return attrs
+
+
+def _all_effects():
+    from ..physics import EFFECTS
+
+    return EFFECTS

@@ -1,0 +1,133 @@
+"""Initial data of a release: point values and exact integrals over cells."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .exact.cap import SimilarityCap
+
+__all__ = ["InitialProfile", "initial_profile"]
+
+
+class InitialProfile:
+    """h(x), u(x) of a release and the exact cell integrals of h and m = h u.
+
+    Subclasses provide `h`, `u` and `integrals(edges) -> (int h, int m)` over the
+    intervals [edges[j], edges[j+1]].
+    """
+
+    support = (-np.inf, np.inf)
+
+    def h(self, x):
+        raise NotImplementedError
+
+    def u(self, x):
+        raise NotImplementedError
+
+    def integrals(self, edges):
+        raise NotImplementedError
+
+    def cell_averages(self, edges):
+        """Exact averages of h and m over the cells between `edges`."""
+        edges = np.asarray(edges, dtype=float)
+        hi, mi = self.integrals(edges)
+        width = np.diff(edges)
+        return hi / width, mi / width
+
+    def breakpoints(self):
+        """Positions where the data jump or kink (for splitting integrals)."""
+        return ()
+
+
+class _Cap(InitialProfile):
+    def __init__(self, rel):
+        self.rel = rel
+        # The release is the similarity cap at t = 0 (acceleration plays no role).
+        self.cap = SimilarityCap.from_release(0.0, 0.0, rel.centre, rel.half_length, rel.height,
+                                              rel.velocity, rel.spread_rate)
+        self.support = rel.support
+
+    def h(self, x):
+        return self.cap.h(x, 0.0)
+
+    def u(self, x):
+        eta = (np.asarray(x, float) - self.rel.centre) / self.rel.half_length
+        return self.rel.velocity + self.rel.spread_rate * eta
+
+    def integrals(self, edges):
+        h, m = self.cap.cell_averages(edges, 0.0)
+        w = np.diff(edges)
+        return h * w, m * w
+
+    def breakpoints(self):
+        return self.support
+
+
+class _Riemann(InitialProfile):
+    def __init__(self, rel):
+        self.rel = rel
+
+    def h(self, x):
+        return np.where(np.asarray(x) < self.rel.position, self.rel.left_h, self.rel.right_h)
+
+    def u(self, x):
+        return np.where(np.asarray(x) < self.rel.position, self.rel.left_u, self.rel.right_u)
+
+    def integrals(self, edges):
+        r = self.rel
+        left = np.clip(r.position, edges[:-1], edges[1:]) - edges[:-1]
+        right = np.diff(edges) - left
+        return (left * r.left_h + right * r.right_h,
+                left * r.left_h * r.left_u + right * r.right_h * r.right_u)
+
+    def breakpoints(self):
+        return (self.rel.position,)
+
+
+class _Table(InitialProfile):
+    def __init__(self, rel):
+        self.x = np.asarray(rel.x, float)
+        self.hp = np.asarray(rel.h, float)
+        self.up = np.asarray(rel.u, float)
+        self.support = (self.x[0], self.x[-1])
+
+    def h(self, x):
+        return np.interp(x, self.x, self.hp, left=0.0, right=0.0)
+
+    def u(self, x):
+        return np.interp(x, self.x, self.up, left=0.0, right=0.0)
+
+    def integrals(self, edges):
+        # Both h and h u are polynomials (degree 1 and 2) between merged breakpoints,
+        # so Simpson's rule on each piece is exact.
+        edges = np.asarray(edges, float)
+        knots = np.union1d(edges, self.x[(self.x > edges[0]) & (self.x < edges[-1])])
+        a, b = knots[:-1], knots[1:]
+        mid = 0.5 * (a + b)
+
+        def piece(f):
+            return (b - a) / 6.0 * (f(a, +1) + 4.0 * f(mid, 0) + f(b, -1))
+
+        # Ends are evaluated from inside each piece, so that jumps at the table's
+        # ends fall between pieces.
+        def m_in(x, side):
+            return self._inside(self.hp, x, side) * self._inside(self.up, x, side)
+
+        hp = piece(lambda x, s: self._inside(self.hp, x, s))
+        mp = piece(m_in)
+        owner = np.searchsorted(edges, a, side="right") - 1
+        hi = np.bincount(owner, hp, minlength=len(edges) - 1)
+        mi = np.bincount(owner, mp, minlength=len(edges) - 1)
+        return hi, mi
+
+    def _inside(self, values, x, side):
+        """Piecewise-linear values at x, one-sided at the table's ends (0 outside)."""
+        v = np.interp(x, self.x, values)
+        lo, hi = self.x[0], self.x[-1]
+        outside = (x < lo) | (x > hi) | ((x == lo) & (side < 0)) | ((x == hi) & (side > 0))
+        return np.where(outside, 0.0, v)
+
+
+def initial_profile(release) -> InitialProfile:
+    """The `InitialProfile` of a scene's release."""
+    return {"cap": _Cap, "riemann": _Riemann, "table": _Table}[release.kind](release)

@@ -1,0 +1,436 @@
+"""The scene schema: every section and key, its kind, default and meaning.
+
+This table is the single source of truth for validation, for the resolved scene
+stored as provenance, and for the generated scene reference in ``docs/``.
+A `Key` converts a raw TOML value to a bare magnitude in the scene's unit system
+(SI for ``units = "physical"``, plain numbers for ``"dimensionless"``).
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+from ..errors import SceneError
+from ..units import QUANTITY_KINDS, describe_dimensionality, registry
+
+__all__ = ["Key", "Section", "SCHEMA", "REQUIRED", "Setting", "suggest"]
+
+
+class _Required:
+    def __repr__(self):
+        return "REQUIRED"
+
+
+REQUIRED = _Required()
+
+_ANGLE_UNITS = ("radian", "degree", "arcminute", "arcsecond", "turn", "gradian")
+
+
+@dataclass(frozen=True)
+class Setting:
+    """How to read values: the scene's unit system."""
+
+    physical: bool
+
+
+def _fmt(value):
+    if isinstance(value, str):
+        return f'"{value}"'
+    return repr(value)
+
+
+@dataclass(frozen=True)
+class Key:
+    """One scene key.
+
+    Parameters
+    ----------
+    name : str
+        Key name inside its section.
+    kind : str
+        ``"str"``, ``"choice"``, ``"int"``, ``"number"``, ``"bool"``, ``"path"``,
+        ``"times"`` (a list of times), ``"table"`` (columns of numbers) or a
+        quantity kind of `avaflow1d.units.QUANTITY_KINDS` (``"length"``, ...).
+    default : object
+        Default as a user would write it in a physical scene (`REQUIRED` if none);
+        `default_dimensionless` overrides it for dimensionless scenes.
+    doc : str
+        One-line meaning, for the generated reference.
+    choices : tuple of str
+        Valid values of a ``"choice"`` key.
+    variants : tuple of str
+        Values of the section's ``kind`` for which the key exists (empty: all).
+    columns : tuple of tuple of str
+        For a ``"table"``: the accepted column sets, each ``(name, quantity kind)``
+        pairs flattened as ``"name:kind"``.
+    minimum, maximum : float
+        Closed bounds on the magnitude (in the scene's unit system; angles in
+        degrees); `exclusive_minimum`/`exclusive_maximum` make them open.
+    physical_only, dimensionless_only : bool
+        Keys that exist in one unit system only.
+    """
+
+    name: str
+    kind: str
+    default: Any = REQUIRED
+    doc: str = ""
+    choices: tuple = ()
+    variants: tuple = ()
+    columns: tuple = ()
+    minimum: float | None = None
+    maximum: float | None = None
+    exclusive_minimum: bool = False
+    exclusive_maximum: bool = False
+    physical_only: bool = False
+    dimensionless_only: bool = False
+    default_dimensionless: Any = None
+
+    def default_for(self, setting: Setting):
+        if not setting.physical and self.default_dimensionless is not None:
+            return self.default_dimensionless
+        return self.default
+
+    def applies(self, setting: Setting, variant: str | None) -> bool:
+        if self.physical_only and not setting.physical:
+            return False
+        if self.dimensionless_only and setting.physical:
+            return False
+        return not self.variants or variant in self.variants
+
+    # -- conversion -------------------------------------------------------
+    def convert(self, value, setting: Setting, where: str):
+        """Return the bare magnitude of `value` or raise `SceneError`."""
+        kind = self.kind
+        if kind == "str" or kind == "path":
+            if not isinstance(value, str):
+                raise SceneError(where, f"{_fmt(value)} is not a string")
+            return value
+        if kind == "choice":
+            if value not in self.choices:
+                raise SceneError(
+                    where,
+                    f"{_fmt(value)} is not one of {', '.join(map(_fmt, self.choices))}"
+                    + suggest(value, self.choices),
+                )
+            return value
+        if kind == "bool":
+            if not isinstance(value, bool):
+                raise SceneError(where, f"{_fmt(value)} is not true or false")
+            return value
+        if kind == "int":
+            if isinstance(value, bool) or not isinstance(value, int):
+                raise SceneError(where, f"{_fmt(value)} is not an integer")
+            self._check_bounds(value, value, where)
+            return value
+        if kind == "number":
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise SceneError(where, f"{_fmt(value)} is not a number")
+            value = float(value)
+            self._check_finite(value, where)
+            self._check_bounds(value, value, where)
+            return value
+        if kind == "times":
+            if not isinstance(value, list) or not value:
+                raise SceneError(where, f"{_fmt(value)} is not a non-empty list of times")
+            out = [quantity(v, "time", setting, f"{where}[{i}]") for i, v in enumerate(value)]
+            for i, v in enumerate(out):
+                if v < 0:
+                    raise SceneError(f"{where}[{i}]", f"{_fmt(value[i])} is negative, expected a time >= 0")
+                if i and v <= out[i - 1]:
+                    raise SceneError(where, f"{_fmt(value)} is not strictly increasing")
+            return tuple(out)
+        if kind == "table":
+            return self._convert_table(value, setting, where)
+        if kind in QUANTITY_KINDS:
+            magnitude = quantity(value, kind, setting, where)
+            shown = math.degrees(magnitude) if kind == "angle" else magnitude
+            self._check_bounds(shown, value, where)
+            return magnitude
+        raise AssertionError(f"schema kind {kind!r}")
+
+    def _check_finite(self, value, where):
+        if not math.isfinite(value):
+            raise SceneError(where, f"{value!r} is not a finite number")
+
+    def _check_bounds(self, magnitude, raw, where):
+        unit = " deg" if self.kind == "angle" else ""
+        lo, hi = self.minimum, self.maximum
+        if lo is not None and (magnitude < lo or (self.exclusive_minimum and magnitude == lo)):
+            rel = ">" if self.exclusive_minimum else ">="
+            raise SceneError(where, f"{_fmt(raw)} is too small, expected {rel} {lo:g}{unit}")
+        if hi is not None and (magnitude > hi or (self.exclusive_maximum and magnitude == hi)):
+            rel = "<" if self.exclusive_maximum else "<="
+            raise SceneError(where, f"{_fmt(raw)} is too large, expected {rel} {hi:g}{unit}")
+
+    def _convert_table(self, value, setting, where):
+        """A table: ``{col = [numbers], ..., units = "m" | {col = "m", ...}}``."""
+        if not isinstance(value, dict):
+            raise SceneError(where, f"{_fmt(value)} is not an inline table of columns")
+        value = dict(value)
+        units = value.pop("units", None)
+        if "file" in value:
+            raise SceneError(f"{where}.file", "is resolved by the loader; internal error")
+        sets = [dict(c.split(":") for c in cols) for cols in self.columns]
+        names = set(value)
+        match = None
+        for colset in sets:
+            required = {n for n in colset if not n.endswith("?")}
+            optional = {n.rstrip("?") for n in colset if n.endswith("?")}
+            if required <= names <= required | optional:
+                match = {n.rstrip("?"): k for n, k in colset.items()}
+                break
+        if match is None:
+            wanted = " or ".join("(" + ", ".join(s) + ")" for s in sets).replace("?", " (optional)")
+            raise SceneError(where, f"has columns ({', '.join(sorted(names))}), expected {wanted}")
+        columns = {}
+        length = None
+        for name in value:
+            col = value[name]
+            if not isinstance(col, list) or not all(
+                isinstance(v, (int, float)) and not isinstance(v, bool) for v in col
+            ):
+                raise SceneError(f"{where}.{name}", "is not a list of numbers")
+            if length is not None and len(col) != length:
+                raise SceneError(where, f"columns have different lengths ({length} and {len(col)})")
+            length = len(col)
+            kind = match[name]
+            factor = _table_unit_factor(units, name, kind, setting, where)
+            columns[name] = tuple(float(v) * factor for v in col)
+            for v in columns[name]:
+                self._check_finite(v, f"{where}.{name}")
+        return columns
+
+
+def _table_unit_factor(units, column, kind, setting, where):
+    """Factor converting a table column's numbers to the scene's unit system."""
+    if not setting.physical:
+        if units is not None:
+            raise SceneError(f"{where}.units", "the scene is dimensionless; tables take plain numbers")
+        return 1.0
+    if units is None:
+        raise SceneError(
+            f"{where}.units",
+            f'is missing: a physical scene\'s table needs its units, e.g. units = "m"',
+        )
+    if isinstance(units, dict):
+        unit = units.get(column)
+        if unit is None:
+            raise SceneError(f"{where}.units.{column}", "is missing")
+        label = f"{where}.units.{column}"
+    elif isinstance(units, str) and kind == "length":
+        unit, label = units, f"{where}.units"
+    else:
+        raise SceneError(
+            f"{where}.units",
+            f"{_fmt(units)} cannot give column {column} ({QUANTITY_KINDS[kind].phrase}) its units; "
+            f"write units per column, e.g. units = {{ x = \"m\", h = \"m\", u = \"m/s\" }}",
+        )
+    if not isinstance(unit, str):
+        raise SceneError(label, f"{_fmt(unit)} is not a unit string")
+    return quantity(f"1 {unit}", kind, setting, label)
+
+
+def quantity(value, kind, setting: Setting, where):
+    """Convert one quantity to its bare magnitude (SI, angles in radians).
+
+    In a dimensionless scene plain numbers are taken as they are (angles in
+    degrees); a physical scene requires a string with units.
+    """
+    qk = QUANTITY_KINDS[kind]
+    if isinstance(value, bool):
+        raise SceneError(where, f"{_fmt(value)} is not {qk.phrase}")
+    if isinstance(value, (int, float)):
+        if setting.physical:
+            raise SceneError(
+                where, f"{_fmt(value)} has no units, expected {qk.phrase} such as {qk.example}"
+            )
+        value = float(value)
+        if not math.isfinite(value):
+            raise SceneError(where, f"{value!r} is not a finite number")
+        return math.radians(value) if kind == "angle" else value
+    if not isinstance(value, str):
+        raise SceneError(where, f"{_fmt(value)} is not {qk.phrase}")
+    if not setting.physical and kind != "angle":
+        raise SceneError(
+            where, f'{_fmt(value)} has units, but the scene is dimensionless: expected a plain number'
+        )
+    ureg = registry()
+    try:
+        q = ureg.Quantity(value)
+    except Exception:
+        raise SceneError(where, f"{_fmt(value)} is not a quantity with units such as {qk.example}") from None
+    if not hasattr(q, "units"):
+        q = ureg.Quantity(q)
+    if kind == "angle":
+        if q.unitless or not any(q.units == ureg.Unit(u) for u in _ANGLE_UNITS):
+            got = "a plain number" if q.unitless else describe_dimensionality(q.dimensionality)
+            raise SceneError(where, f"{_fmt(value)} is {got}, expected an angle such as \"40 deg\"")
+        magnitude = float(q.to("radian").magnitude)
+    else:
+        if q.unitless:
+            raise SceneError(
+                where, f"{_fmt(value)} has no units, expected {qk.phrase} such as {qk.example}"
+            )
+        if dict(q.dimensionality) != qk.dimensionality:
+            raise SceneError(
+                where, f"{_fmt(value)} is {describe_dimensionality(q.dimensionality)}, expected {qk.phrase}"
+            )
+        magnitude = float(q.to(ureg.Unit(qk.si)).magnitude)
+    if not math.isfinite(magnitude):
+        raise SceneError(where, f"{_fmt(value)} is not finite")
+    return magnitude
+
+
+def suggest(word, candidates):
+    """A ``" (did you mean ...?)"`` suffix, or an empty string."""
+    if not isinstance(word, str):
+        return ""
+    close = difflib.get_close_matches(word, list(candidates), n=1, cutoff=0.6)
+    return f" (did you mean {_fmt(close[0])}?)" if close else ""
+
+
+@dataclass(frozen=True)
+class Section:
+    """A scene section; `discriminator` names the key selecting its variant."""
+
+    name: str
+    keys: tuple
+    doc: str = ""
+    discriminator: str | None = None
+    open: bool = False  # keys checked elsewhere (the solver's options)
+
+    def key(self, name):
+        for k in self.keys:
+            if k.name == name:
+                return k
+        return None
+
+    names = property(lambda self: [k.name for k in self.keys])
+
+
+_ANGLE_RANGE = dict(minimum=0.0, maximum=90.0, exclusive_maximum=True)
+
+SCHEMA = (
+    Section(
+        "scene",
+        (
+            Key("title", "str", "", "Title written to the output."),
+            Key("units", "choice", REQUIRED, "Unit system of the scene's values.",
+                choices=("dimensionless", "physical")),
+            Key("gravity", "acceleration", "9.81 m/s^2", "Gravitational acceleration.",
+                physical_only=True, minimum=0.0, exclusive_minimum=True),
+            Key("eps", "number", 1.0, "Aspect ratio H/L of the scaling.",
+                dimensionless_only=True, minimum=0.0, exclusive_minimum=True),
+            Key("lambda", "number", 1.0, "Curvature scaling L/R (multiplies kappa u^2).",
+                dimensionless_only=True, minimum=0.0),
+        ),
+        "What the scene is and its unit system.",
+    ),
+    Section(
+        "domain",
+        (
+            Key("x_min", "length", REQUIRED, "Upslope end of the computed track (arc length)."),
+            Key("x_max", "length", REQUIRED, "Downslope end of the computed track (arc length)."),
+            Key("cells", "int", REQUIRED, "Number of grid cells.", minimum=2),
+        ),
+        "The fixed grid along the track.",
+    ),
+    Section(
+        "topography",
+        (
+            Key("kind", "choice", REQUIRED, "Track geometry.", choices=("plane", "runout", "profile")),
+            Key("inclination", "angle", REQUIRED, "Inclination zeta of the plane or upper incline.",
+                variants=("plane", "runout"), minimum=-90.0, maximum=90.0,
+                exclusive_minimum=True, exclusive_maximum=True),
+            Key("transition_start", "length", REQUIRED, "Where zeta starts falling linearly.",
+                variants=("runout",)),
+            Key("transition_end", "length", REQUIRED, "Where zeta reaches 0; flat beyond.",
+                variants=("runout",)),
+            Key("file", "path", None, "CSV file of profile points (columns x,z or easting,northing,z), "
+                "relative to the scene file.", variants=("profile",)),
+            Key("points", "table", None, "Inline profile points {x, z} or {easting, northing, z}.",
+                variants=("profile",),
+                columns=(("x:length", "z:length"), ("easting:length", "northing:length", "z:length"))),
+            Key("smoothing", "number", 0.0, "Smoothing of the profile spline (0 interpolates; larger "
+                "is smoother, in units of the squared elevation misfit).", variants=("profile",),
+                minimum=0.0),
+            Key("source_file", "str", None, "The CSV file the points were read from (set by the loader).",
+                variants=("profile",)),
+            Key("crs", "str", None, "Coordinate reference system of easting/northing (e.g. \"EPSG:2056\").",
+                variants=("profile",)),
+            Key("basal", "table", None, "Basal topography b(x) above the track: {x, b}.",
+                columns=(("x:length", "b:length"),)),
+        ),
+        "Track inclination zeta(x), curvature kappa(x) and optional basal topography b(x).",
+        discriminator="kind",
+    ),
+    Section(
+        "material",
+        (
+            Key("basal_friction", "angle", REQUIRED, "Bed friction angle delta.", **_ANGLE_RANGE),
+            Key("internal_friction", "angle", REQUIRED, "Internal friction angle phi (>= delta).",
+                **_ANGLE_RANGE),
+            Key("earth_pressure", "choice", "savage-hutter", "Earth pressure coefficient K.",
+                choices=("savage-hutter", "isotropic")),
+        ),
+        "Coulomb material.",
+    ),
+    Section(
+        "release",
+        (
+            Key("kind", "choice", REQUIRED, "Initial mass.", choices=("cap", "riemann", "table")),
+            Key("centre", "length", REQUIRED, "Centre of the parabolic cap.", variants=("cap",)),
+            Key("half_length", "length", REQUIRED, "Half length of the cap.", variants=("cap",),
+                minimum=0.0, exclusive_minimum=True),
+            Key("height", "length", REQUIRED, "Peak thickness of the cap.", variants=("cap",), minimum=0.0),
+            Key("velocity", "velocity", "0 m/s", "Velocity of the cap's centre.", variants=("cap",),
+                default_dimensionless=0.0),
+            Key("spread_rate", "velocity", "0 m/s", "g'(0): u = velocity + spread_rate * eta.",
+                variants=("cap",), default_dimensionless=0.0),
+            Key("position", "length", REQUIRED, "Position of the jump.", variants=("riemann",)),
+            Key("left_h", "length", REQUIRED, "Thickness left of the jump.", variants=("riemann",), minimum=0.0),
+            Key("left_u", "velocity", REQUIRED, "Velocity left of the jump.", variants=("riemann",)),
+            Key("right_h", "length", REQUIRED, "Thickness right of the jump.", variants=("riemann",),
+                minimum=0.0),
+            Key("right_u", "velocity", REQUIRED, "Velocity right of the jump.", variants=("riemann",)),
+            Key("points", "table", REQUIRED, "Piecewise-linear {x, h, u?} (u defaults to 0; h = 0 outside).",
+                variants=("table",), columns=(("x:length", "h:length", "u?:velocity"),)),
+        ),
+        "Initial thickness h and velocity u.",
+        discriminator="kind",
+    ),
+    Section(
+        "boundaries",
+        (
+            Key("left", "choice", "free", "Upslope boundary.", choices=("free", "inflow", "outflow", "wall")),
+            Key("right", "choice", "free", "Downslope boundary.", choices=("free", "inflow", "outflow", "wall")),
+        ),
+        "free: zero-order extrapolation; outflow: second-order extrapolation (82); "
+        "inflow: the initial boundary state held; wall: reflecting.",
+    ),
+    Section(
+        "solver",
+        (
+            Key("name", "str", "noc", "Backend, see `avaflow1d solvers`."),
+            Key("cfl", "number", 0.4, "Courant number of the time step.", minimum=0.0, maximum=0.5,
+                exclusive_minimum=True, exclusive_maximum=True),
+        ),
+        "Numerical scheme; further keys are the chosen backend's options.",
+        open=True,
+    ),
+    Section(
+        "output",
+        (
+            Key("times", "times", None, "Output times (list)."),
+            Key("every", "time", None, "Output interval (with until).", minimum=0.0, exclusive_minimum=True),
+            Key("until", "time", None, "Final output time (with every).", minimum=0.0, exclusive_minimum=True),
+            Key("path", "path", None, "netCDF file to write (relative to the working directory)."),
+        ),
+        "When to record the solution and where to write it.",
+    ),
+)
+
+SECTIONS = {s.name: s for s in SCHEMA}

@@ -1,0 +1,22 @@
+"""Solver backends and their registry.
+
+``avaflow1d.solvers.solvers`` maps names to backend classes::
+
+    >>> from avaflow1d.solvers import solvers
+    >>> "noc" in solvers
+    True
+"""
+
+from .base import Backend, Observation, Problem
+from .noc import Noc
+from .registry import SolverRegistry
+
+__all__ = ["solvers", "Backend", "Problem", "Observation", "SolverRegistry", "get_solver"]
+
+#: Every registered backend, by name.
+solvers = SolverRegistry([Noc])
+
+
+def get_solver(solver):
+    """The backend class for a name or class (unknown names list the valid ones)."""
+    return solvers.get(solver)

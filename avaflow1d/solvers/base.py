@@ -1,0 +1,182 @@
+"""What every backend provides, and the numeric problem it is given.
+
+A backend is a class with a `name`, a one-line `description`, an `OPTIONS` table
+(`avaflow1d.scene.schema.Key` objects, so options are validated and documented
+like scene keys) and the methods of `Backend`.  The time loop lives in
+`avaflow1d.driver`; a backend only knows how to take one step.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import ClassVar
+
+import numpy as np
+
+from ..errors import OptionError
+from ..physics import Physics
+from ..release import initial_profile
+from ..scene.schema import Setting, suggest
+
+__all__ = ["Backend", "Problem", "Observation"]
+
+
+@dataclass(frozen=True)
+class Problem:
+    """A scene reduced to bare numbers for the numerics.
+
+    Attributes
+    ----------
+    scene : Scene
+        The validated scene (for provenance and scene-level values).
+    physics : Physics
+    initial : InitialProfile
+    x_min, x_max : float
+    cells : int
+    cfl : float
+    left, right : str
+        Boundary kinds.
+    h_scale : float
+        Largest initial thickness (sets default thresholds).
+    """
+
+    scene: object
+    physics: Physics
+    initial: object
+    x_min: float
+    x_max: float
+    cells: int
+    cfl: float
+    left: str
+    right: str
+    h_scale: float
+
+    @classmethod
+    def from_scene(cls, scene):
+        d = scene.domain
+        initial = initial_profile(scene.release)
+        h0, _ = initial.cell_averages(d.edges)
+        h_scale = float(np.max(h0)) if np.max(h0) > 0 else 1.0
+        return cls(
+            scene=scene,
+            physics=Physics(scene),
+            initial=initial,
+            x_min=d.x_min,
+            x_max=d.x_max,
+            cells=d.cells,
+            cfl=scene.solver.cfl,
+            left=scene.boundaries.left,
+            right=scene.boundaries.right,
+            h_scale=h_scale,
+        )
+
+    @property
+    def dx(self):
+        return (self.x_max - self.x_min) / self.cells
+
+    @property
+    def edges(self):
+        return np.linspace(self.x_min, self.x_max, self.cells + 1)
+
+    @property
+    def centres(self):
+        return self.x_min + (np.arange(self.cells) + 0.5) * self.dx
+
+
+@dataclass
+class Observation:
+    """A backend's answer at an output time, on the domain grid.
+
+    Attributes
+    ----------
+    h, m : ndarray
+        Cell averages on the cells of ``[domain]``.
+    x_front, x_tail : float
+        Margin positions (NaN when there is no material).
+    scalars : dict
+        Further per-time values (name -> float), declared in the backend's
+        `OUTPUTS`.
+    native : dict
+        Backend-native arrays (name -> (dims, array)) kept alongside.
+    """
+
+    h: np.ndarray
+    m: np.ndarray
+    x_front: float
+    x_tail: float
+    mass_inflow_left: float = 0.0
+    mass_inflow_right: float = 0.0
+    scalars: dict = field(default_factory=dict)
+    native: dict = field(default_factory=dict)
+
+
+class Backend:
+    """Base class of the solver backends.
+
+    Parameters
+    ----------
+    problem : Problem
+    **options
+        Values for the keys of `OPTIONS` (bare magnitudes); unknown names raise
+        `OptionError`.
+    """
+
+    name: ClassVar[str] = ""
+    description: ClassVar[str] = ""
+    OPTIONS: ClassVar[tuple] = ()
+    #: Per-time scalar outputs beyond the common ones: name -> (long_name, kind).
+    OUTPUTS: ClassVar[dict] = {}
+
+    def __init__(self, problem: Problem, **options):
+        self.problem = problem
+        self.options = self.resolve_options(options)
+
+    @classmethod
+    def option_names(cls):
+        return [k.name for k in cls.OPTIONS]
+
+    @classmethod
+    def resolve_options(cls, options):
+        """Fill defaults and reject unknown names; values are bare magnitudes."""
+        known = {k.name: k for k in cls.OPTIONS}
+        for name in options:
+            if name not in known:
+                raise OptionError(
+                    f"solver.{name}",
+                    f"is not an option of solver {cls.name!r} (options: {', '.join(known) or 'none'})"
+                    + suggest(name, known),
+                )
+        out = {}
+        for name, key in known.items():
+            if name in options:
+                out[name] = options[name]
+            else:
+                default = key.default_for(Setting(False))
+                # Defaults are given dimensionless; dimensional ones are None
+                # (resolved by the backend from the problem's scales).
+                out[name] = None if default is None else key.convert(default, Setting(False), f"solver.{name}")
+        return out
+
+    # -- the step protocol ----------------------------------------------------
+    def initial_state(self):
+        """The state at t = 0."""
+        raise NotImplementedError
+
+    def max_step(self, state) -> float:
+        """Largest stable duration of the next step."""
+        raise NotImplementedError
+
+    def step(self, state, dt):
+        """Advance by exactly `dt`; raise `StepRejected` if it is unstable."""
+        raise NotImplementedError
+
+    def observe(self, state) -> Observation:
+        """The state as output on the domain grid."""
+        raise NotImplementedError
+
+    def check(self, state, t):
+        """Raise `SimulationFailed` if the state is broken (NaN, h < 0, ...)."""
+
+    def steps_per_call(self) -> int:
+        """Elementary steps taken by one `step` (2 for the staggered scheme)."""
+        return 1
