@@ -1,18 +1,17 @@
 """The ``avaflow1d`` command line.
 
-Only argparse is imported up front; each command imports what it needs, so
-``avaflow1d --help`` stays fast.  Bad input prints one line and exits with 2; a run
-that blows up writes what it computed and exits with 3.
+Only argparse and the command modules (which import lazily) are loaded up front,
+so ``avaflow1d --help`` stays fast.  Bad input prints one line and exits with 2; a
+run that blows up writes what it computed and exits with 3.
 """
 
 from __future__ import annotations
 
 import argparse
-import os
+import importlib
 import sys
-import time
 
-__all__ = ["main"]
+__all__ = ["main", "EXIT_BAD_INPUT", "EXIT_FAILED_RUN"]
 
 EXIT_BAD_INPUT = 2
 EXIT_FAILED_RUN = 3
@@ -26,27 +25,13 @@ class _Parser(argparse.ArgumentParser):
 
 def _parser():
     from ._version import __version__
+    from .commands import COMMANDS
 
     p = _Parser(prog="avaflow1d", description="One-dimensional Savage-Hutter avalanche simulations.")
     p.add_argument("--version", action="version", version=f"avaflow1d {__version__}")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
-
-    r = sub.add_parser("run", help="run a scene and write its netCDF file",
-                       description="Run a scene (TOML) and write a CF-annotated netCDF file.")
-    r.add_argument("scene", help="scene file (TOML)")
-    r.add_argument("-o", "--output", help="netCDF file to write [default: [output] path, else SCENE.nc]")
-    r.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
-                   help="override a scene key, e.g. --set material.basal_friction=30deg (repeatable)")
-    r.add_argument("--solver", help="solver name (see `avaflow1d solvers`)")
-    r.add_argument("--plot", nargs="?", const="", metavar="PNG",
-                   help="also draw the thickness profiles [default file: OUTPUT with .png]")
-    r.add_argument("-q", "--quiet", action="store_true", help="no progress bar or summary")
-    r.set_defaults(func=_cmd_run)
-
-    s = sub.add_parser("solvers", help="list the solver backends",
-                       description="List the registered solver backends and their options.")
-    s.add_argument("-v", "--verbose", action="store_true", help="also list each backend's options")
-    s.set_defaults(func=_cmd_solvers)
+    for name in COMMANDS:
+        importlib.import_module(f".commands.{name}", __package__).register(sub)
     return p
 
 
@@ -64,95 +49,6 @@ def main(argv=None):
     except SceneError as exc:
         print(f"avaflow1d: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
-
-
-class _Progress:
-    """A one-line progress bar on a terminal, shown once a run takes over 2 s."""
-
-    def __init__(self, stream=sys.stderr, delay=2.0):
-        self.stream = stream
-        self.start = time.perf_counter()
-        self.delay = delay
-        self.last = 0.0
-        self.shown = False
-
-    def __call__(self, t, t_end):
-        now = time.perf_counter()
-        if now - self.start < self.delay or now - self.last < 0.1 or not self.stream.isatty():
-            return
-        self.last = now
-        frac = t / t_end if t_end > 0 else 1.0
-        bar = "#" * int(30 * frac)
-        self.stream.write(f"\r  [{bar:<30}] t = {t:.4g} / {t_end:.4g}  {now - self.start:5.1f} s")
-        self.stream.flush()
-        self.shown = True
-
-    def close(self):
-        if self.shown:
-            self.stream.write("\n")
-
-
-def _output_path(args, scene):
-    if args.output:
-        return args.output
-    if scene.output.path:
-        return scene.output.path
-    return os.path.splitext(os.path.basename(args.scene))[0] + ".nc"
-
-
-def _cmd_run(args):
-    from .driver import run
-    from .errors import SimulationFailed
-    from .output.io import write_netcdf
-    from .scene import load_scene
-
-    scene = load_scene(args.scene, args.overrides)
-    if args.solver:
-        from .solvers import get_solver
-
-        get_solver(args.solver)
-    out = _output_path(args, scene)
-    progress = None if args.quiet else _Progress()
-    status = 0
-    try:
-        ds = run(scene, solver=args.solver, progress=progress)
-    except SimulationFailed as exc:
-        ds = exc.dataset
-        status = EXIT_FAILED_RUN
-        print(f"avaflow1d: run failed: {exc}", file=sys.stderr)
-    finally:
-        if progress is not None:
-            progress.close()
-    write_netcdf(ds, out)
-    written = [out]
-    if args.plot is not None:
-        from .plot import plot_profiles
-
-        png = args.plot or os.path.splitext(out)[0] + ".png"
-        plot_profiles(ds, png)
-        written.append(png)
-    if status:
-        print(f"avaflow1d: wrote what was computed up to t = {float(ds.time[-1]):.6g} to {out}", file=sys.stderr)
-    elif not args.quiet:
-        mass = ds["mass"].values
-        drift = abs(mass[-1] - mass[0] - ds["mass_inflow_left"].values[-1] - ds["mass_inflow_right"].values[-1])
-        print(f"{ds.attrs['solver_name']}: {ds.sizes['x']} cells, t = {float(ds.time[-1]):.6g}, "
-              f"{ds.attrs['run_steps']} steps, {ds.attrs['run_wall_time_s']:.2f} s; "
-              f"mass balance {drift / max(abs(mass[0]), 1e-300):.1e}; wrote {', '.join(written)}")
-    return status
-
-
-def _cmd_solvers(args):
-    from .solvers import solvers
-
-    width = max(len(n) for n in solvers)
-    for name, backend in solvers.items():
-        print(f"{name:<{width}}  {backend.description}")
-        if args.verbose:
-            for key in backend.OPTIONS:
-                choices = f" ({' | '.join(key.choices)})" if key.choices else ""
-                print(f"{'':<{width}}    {key.name}{choices}: {key.doc}")
-    return 0
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -1,0 +1,103 @@
+"""``avaflow1d run``: run a scene and write its netCDF file (and a plot)."""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+
+from ..cli import EXIT_FAILED_RUN
+
+NAME = "run"
+
+
+def register(sub):
+    r = sub.add_parser("run", help="run a scene and write its netCDF file",
+                       description="Run a scene (TOML) and write a CF-annotated netCDF file.")
+    r.add_argument("scene", help="scene file (TOML)")
+    r.add_argument("-o", "--output", help="netCDF file to write [default: [output] path, else SCENE.nc]")
+    r.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a scene key, e.g. --set material.basal_friction=30deg (repeatable)")
+    r.add_argument("--solver", help="solver name (see `avaflow1d solvers`)")
+    r.add_argument("--plot", nargs="?", const="", metavar="PNG",
+                   help="also draw the thickness profiles [default file: OUTPUT with .png]")
+    r.add_argument("-q", "--quiet", action="store_true", help="no progress bar or summary")
+    r.set_defaults(func=main)
+
+
+class _Progress:
+    """A one-line progress bar on a terminal, shown once a run takes over 2 s."""
+
+    def __init__(self, stream=sys.stderr, delay=2.0):
+        self.stream = stream
+        self.start = time.perf_counter()
+        self.delay = delay
+        self.last = 0.0
+        self.shown = False
+
+    def __call__(self, t, t_end):
+        now = time.perf_counter()
+        if now - self.start < self.delay or now - self.last < 0.1 or not self.stream.isatty():
+            return
+        self.last = now
+        frac = t / t_end if t_end > 0 else 1.0
+        bar = "#" * int(30 * frac)
+        self.stream.write(f"\r  [{bar:<30}] t = {t:.4g} / {t_end:.4g}  {now - self.start:5.1f} s")
+        self.stream.flush()
+        self.shown = True
+
+    def close(self):
+        if self.shown:
+            self.stream.write("\n")
+
+
+def _output_path(args, scene):
+    if args.output:
+        return args.output
+    if scene.output.path:
+        return scene.output.path
+    return os.path.splitext(os.path.basename(args.scene))[0] + ".nc"
+
+
+def main(args):
+    from ..driver import run
+    from ..errors import SimulationFailed
+    from ..output.io import write_netcdf
+    from ..scene import load_scene
+
+    scene = load_scene(args.scene, args.overrides)
+    if args.solver:
+        from ..solvers import get_solver
+
+        get_solver(args.solver)
+    out = _output_path(args, scene)
+    progress = None if args.quiet else _Progress()
+    status = 0
+    try:
+        ds = run(scene, solver=args.solver, progress=progress)
+    except SimulationFailed as exc:
+        ds = exc.dataset
+        status = EXIT_FAILED_RUN
+        print(f"avaflow1d: run failed: {exc}", file=sys.stderr)
+    finally:
+        if progress is not None:
+            progress.close()
+    write_netcdf(ds, out)
+    written = [out]
+    if args.plot is not None:
+        from ..plot import plot_profiles
+
+        png = args.plot or os.path.splitext(out)[0] + ".png"
+        plot_profiles(ds, png)
+        written.append(png)
+    if status:
+        print(f"avaflow1d: wrote what was computed up to t = {float(ds.time[-1]):.6g} to {out}", file=sys.stderr)
+    elif not args.quiet:
+        mass = ds["mass"].values
+        drift = abs(mass[-1] - mass[0] - ds["mass_inflow_left"].values[-1] - ds["mass_inflow_right"].values[-1])
+        print(f"{ds.attrs['solver_name']}: {ds.sizes['x']} cells, t = {float(ds.time[-1]):.6g}, "
+              f"{ds.attrs['run_steps']} steps, {ds.attrs['run_wall_time_s']:.2f} s; "
+              f"mass balance {drift / max(abs(mass[0]), 1e-300):.1e}; wrote {', '.join(written)}")
+    return status
+
+
