@@ -70,3 +70,17 @@ def test_margins_are_ordered_around_the_mass(run):
     for t in TIMES:
         assert ds.x_tail.sel(time=t) < cap.centre(t) < ds.x_front.sel(time=t)
     assert abs(float(ds.x_front.sel(time=TIMES[-1])) - cap.front(TIMES[-1])) < 4 * scene.domain.dx
+
+
+def test_registry_accepts_names_and_classes():
+    from avaflow1d.errors import OptionError
+    from avaflow1d.solvers import get_solver
+    from avaflow1d.solvers.noc import Noc
+
+    assert get_solver("noc") is Noc and get_solver(Noc) is Noc
+    with pytest.raises(OptionError, match=r"'nope' is not a solver \(valid: "):
+        get_solver("nope")
+    scene = load_scene_dict(scene_doc(CAP, output__times=[0.0, 0.2]))
+    assert avaflow1d.run(scene, solver=Noc).attrs["solver_name"] == "noc"
+    with pytest.raises(OptionError, match="solver.reconstrution is not an option of solver 'noc'"):
+        avaflow1d.run(scene, reconstrution="mc")

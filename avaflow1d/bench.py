@@ -1,0 +1,181 @@
+"""Work-precision benchmarks: what an accuracy costs in time.
+
+`work_precision` runs every registered backend (and each reconstruction a backend
+offers) over a ladder of resolutions on the problems with exact solutions and
+returns one table; `write_table` writes it as netCDF and CSV.  Timings are wall
+times of whole runs measured in one process, to be read as ratios.
+"""
+
+from __future__ import annotations
+
+import csv
+import os
+import time
+
+import numpy as np
+
+__all__ = ["PROBLEMS", "work_precision", "write_table", "cases"]
+
+#: Benchmark problems: scene file (under configs/), solver options fixed for all
+#: backends, and the resolutions of the ladder.
+PROBLEMS = {
+    "cap": dict(config="parabolic_cap.toml", ladder=(100, 200, 400, 800), quick=(50, 100),
+                overrides=("output.times=[0,8]",)),
+    "shock": dict(config="shock.toml", ladder=(90, 180, 360, 720), quick=(45, 90),
+                  overrides=("output.times=[0,6]",)),
+}
+
+
+def _configs_dir():
+    here = os.path.dirname(os.path.abspath(__file__))
+    return os.path.join(os.path.dirname(here), "configs")
+
+
+def cases(solvers=None):
+    """(solver, reconstruction or "") pairs: each backend with each reconstruction it offers."""
+    from .solvers import solvers as registry
+
+    out = []
+    for name in solvers or list(registry):
+        backend = registry.get(name)
+        keys = {k.name: k for k in backend.OPTIONS}
+        if "reconstruction" in keys:
+            out += [(name, r) for r in keys["reconstruction"].choices]
+        else:
+            out.append((name, ""))
+    return out
+
+
+def _measure(problem, ds, scene):
+    """Errors of a run against the exact solution at its final time."""
+    from .exact import exact_solution
+
+    exact = exact_solution(scene)
+    t = float(ds.time[-1])
+    hbar, mbar = exact.cell_averages(scene.domain.edges, t)
+    h, m = ds.h.isel(time=-1).values, ds.m.isel(time=-1).values
+    err = float(np.abs(h - hbar).sum() / hbar.sum())
+    err_m = float(np.abs(m - mbar).sum() / np.abs(mbar).sum())
+    margin = shock = np.nan
+    if problem == "cap":
+        margin = max(abs(float(ds.x_front[-1]) - exact.front(t)), abs(float(ds.x_tail[-1]) - exact.tail(t)))
+    if problem == "shock":
+        x = ds.x.values
+        level = 0.5 * (exact.h_left + exact.h_right)
+        j = np.flatnonzero(h > level)
+        if j.size and j[0] > 0:
+            j = j[0]
+            pos = x[j - 1] + (level - h[j - 1]) / (h[j] - h[j - 1]) * (x[1] - x[0])
+            shock = abs(pos - float(exact.position(t)))
+    return err, err_m, margin, shock
+
+
+def work_precision(problems=("cap", "shock"), solvers=None, quick=False, repeat=1, progress=None):
+    """Run the ladder and return the work-precision table.
+
+    Parameters
+    ----------
+    problems : sequence of str
+        Keys of `PROBLEMS`.
+    solvers : sequence of str, optional
+        Backend names (default: all registered).
+    quick : bool
+        Use the two coarsest resolutions only (a smoke test).
+    repeat : int
+        Runs per case; the fastest wall time is kept.
+    progress : callable, optional
+        Called with a one-line description of each run.
+
+    Returns
+    -------
+    xarray.Dataset
+        Dimension ``run``; variables problem, solver, reconstruction, cells, error
+        (E (84) at the final time), error_m (relative L1 of m), margin_error,
+        shock_error, wall_time (s), steps, cell_updates_per_second, status.
+    """
+    import xarray as xr
+
+    from .driver import run
+    from .errors import SimulationFailed
+    from .scene import load_scene
+
+    rows = []
+    for problem in problems:
+        spec = PROBLEMS[problem]
+        path = os.path.join(_configs_dir(), spec["config"])
+        for solver, recon in cases(solvers):
+            for cells in spec["quick"] if quick else spec["ladder"]:
+                overrides = list(spec["overrides"]) + [f"domain.cells={cells}", f"solver.name={solver}"]
+                scene = load_scene(path, overrides)
+                options = {"reconstruction": recon} if recon else {}
+                best, ds, status = np.inf, None, "success"
+                for _ in range(repeat):
+                    start = time.perf_counter()
+                    try:
+                        ds = run(scene, **options)
+                    except SimulationFailed as exc:
+                        ds, status = exc.dataset, "failed"
+                    best = min(best, time.perf_counter() - start)
+                err, err_m, margin, shock = _measure(problem, ds, scene)
+                steps = int(ds.attrs["run_steps"])
+                rows.append(dict(problem=problem, solver=solver, reconstruction=recon, cells=cells,
+                                 error=err, error_m=err_m, margin_error=margin, shock_error=shock,
+                                 wall_time=best, steps=steps,
+                                 cell_updates_per_second=steps * cells / ds.attrs["run_wall_time_s"],
+                                 status=status))
+                if progress:
+                    progress(f"{problem:6s} {solver:10s} {recon or '-':9s} {cells:5d} cells  "
+                             f"E = {err:.3e}  {best:7.3f} s")
+    columns = {k: [r[k] for r in rows] for k in rows[0]} if rows else {}
+    data = {}
+    for key, values in columns.items():
+        arr = np.asarray(values)
+        if arr.dtype.kind == "U":
+            arr = arr.astype(object)
+        data[key] = ("run", arr, _ATTRS[key])
+    ds = xr.Dataset(data, coords={"run": ("run", np.arange(len(rows)), {"long_name": "benchmark run"})})
+    ds.attrs = {
+        "title": "avaflow1d work-precision table",
+        "Conventions": "CF-1.11",
+        "comment": "wall times of whole runs measured in one process; compare them as ratios",
+    }
+    return ds
+
+
+_ATTRS = {
+    "problem": {"long_name": "benchmark problem"},
+    "solver": {"long_name": "solver backend"},
+    "reconstruction": {"long_name": "reconstruction of the backend"},
+    "cells": {"long_name": "number of grid cells", "units": "1"},
+    "error": {"long_name": "relative L1 error of h against exact cell averages (84)", "units": "1"},
+    "error_m": {"long_name": "relative L1 error of m against exact cell averages", "units": "1"},
+    "margin_error": {"long_name": "largest error of the front and tail positions", "units": "1"},
+    "shock_error": {"long_name": "error of the shock position", "units": "1"},
+    "wall_time": {"long_name": "wall time of the whole run", "units": "s"},
+    "steps": {"long_name": "elementary time steps", "units": "1"},
+    "cell_updates_per_second": {"long_name": "cell updates per second of the time loop", "units": "s-1"},
+    "status": {"long_name": "run status"},
+}
+
+
+def write_table(table, folder, stem="work_precision"):
+    """Write the table as ``STEM.nc`` and ``STEM.csv`` in `folder` (atomically)."""
+    from .output.io import atomic_path, write_netcdf
+
+    os.makedirs(folder, exist_ok=True)
+    nc = write_netcdf(table, os.path.join(folder, stem + ".nc"))
+    path = os.path.join(folder, stem + ".csv")
+    names = [n for n in table.data_vars]
+    with atomic_path(path, suffix=".csv") as tmp:
+        with open(tmp, "w", newline="", encoding="ascii") as fh:
+            writer = csv.writer(fh)
+            writer.writerow(names)
+            for i in range(table.sizes["run"]):
+                writer.writerow([_cell(table[n].values[i]) for n in names])
+    return nc, path
+
+
+def _cell(v):
+    if isinstance(v, (float, np.floating)):
+        return f"{float(v):.6e}"
+    return str(v)

@@ -1,0 +1,209 @@
+"""Speed benchmarks of avaflow1d, as ratios measured in one run (issue 6).
+
+    python benchmarks/speed.py [--quick] [-o benchmarks/results/speed.txt]
+
+1. Interior NOC step against a C implementation of the same step
+   (``c_reference/nt_step.c``, compiled here with the system compiler): time per
+   cell update at N = 4096 and 16384.
+2. Fixed per-step overhead at N <= 400 (intercept of time per step against N) for
+   every registered backend.
+3. Whole processes, timed as alternating pairs (medians):
+   ``avaflow1d run configs/parabolic_cap.toml`` against a bare
+   ``python -c "import numpy, xarray, netCDF4, pint"``, and ``avaflow1d --help``
+   against ``python -c pass``.
+4. Cost against N at fixed CFL (slope on log-log, expected 2) and peak RSS at
+   N = 1e5 and 1e6 cells.
+"""
+
+from __future__ import annotations
+
+import argparse
+import ctypes
+import os
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(HERE)
+
+
+def build_reference(folder):
+    """Compile the C reference; returns the ctypes function or None without a compiler."""
+    cc = shutil.which("cc") or shutil.which("gcc")
+    if cc is None:
+        return None
+    lib = os.path.join(folder, "nt_step.so")
+    src = os.path.join(HERE, "c_reference", "nt_step.c")
+    subprocess.run([cc, "-O3", "-march=native", "-shared", "-fPIC", src, "-o", lib, "-lm"], check=True)
+    f = ctypes.CDLL(lib).nt_step
+    d = ctypes.c_double
+    p = np.ctypeslib.ndpointer(dtype=np.float64, flags="C_CONTIGUOUS")
+    f.argtypes = [ctypes.c_size_t, p, p, p, p, p, p, p, p, d, d, d, d, d]
+    f.restype = None
+    return f
+
+
+def _timeit(fn, repeat=7, number=None):
+    """Median seconds per call."""
+    if number is None:
+        start = time.perf_counter()
+        fn()
+        once = time.perf_counter() - start
+        number = max(1, int(0.05 / max(once, 1e-9)))
+    samples = []
+    for _ in range(repeat):
+        start = time.perf_counter()
+        for _ in range(number):
+            fn()
+        samples.append((time.perf_counter() - start) / number)
+    return statistics.median(samples)
+
+
+def _cap_backend(cells, solver="noc", extra=()):
+    from avaflow1d.scene import load_scene
+    from avaflow1d.solvers import Problem, get_solver
+
+    scene = load_scene(os.path.join(ROOT, "configs", "parabolic_cap.toml"),
+                       [f"domain.cells={cells}", f"solver.name={solver}", *extra])
+    backend = get_solver(solver)(Problem.from_scene(scene), **scene.solver.options)
+    return backend, backend.initial_state()
+
+
+def interior_against_c(reference, sizes=(4096, 16384)):
+    """Seconds per cell update of Noc's elementary step and of the C reference."""
+    rows = []
+    for n in sizes:
+        backend, state = _cap_backend(n, extra=["solver.reconstruction=minmod"])
+        # Advance into a developed flow so every branch is exercised.
+        for _ in range(20):
+            state = backend.step(state, backend.max_step(state))
+        dt = 0.5 * backend.max_step(state)
+        t_py = _timeit(lambda: backend._substep(state, dt)) / n
+        t_c = np.nan
+        if reference is not None:
+            h = np.ascontiguousarray(np.concatenate([[0.0], state.h, [0.0]]))
+            m = np.ascontiguousarray(np.concatenate([[0.0], state.m, [0.0]]))
+            out_h, out_m = np.empty(n + 1), np.empty(n + 1)
+            work = [np.empty(n + 2) for _ in range(4)]
+            c = backend._coef[0]["centre"]
+            beta, drive, resist = float(c.beta_act[2]), float(c.drive[2]), float(c.resist[2])
+            t_c = _timeit(lambda: reference(n, h, m, out_h, out_m, *work, dt, backend.dx,
+                                            beta, drive, resist)) / n
+        rows.append((n, t_py, t_c))
+    return rows
+
+
+def step_overhead(solvers, sizes=(50, 100, 200, 400)):
+    """Intercept and slope of seconds per step against N, per backend."""
+    out = {}
+    for solver in solvers:
+        times = []
+        for n in sizes:
+            backend, state = _cap_backend(n, solver)
+            dt = backend.max_step(state)
+            state = backend.step(state, dt)
+            times.append(_timeit(lambda: backend.step(state, 0.5 * dt)) / backend.steps_per_call())
+        slope, intercept = np.polyfit(np.asarray(sizes, float), np.asarray(times), 1)
+        out[solver] = (intercept, slope, times)
+    return out
+
+
+def paired(cmd_a, cmd_b, pairs=9, env=None):
+    """Medians of wall times of two commands run as alternating pairs."""
+    a, b = [], []
+    for i in range(pairs):
+        for cmd, store in ((cmd_a, a), (cmd_b, b)) if i % 2 == 0 else ((cmd_b, b), (cmd_a, a)):
+            start = time.perf_counter()
+            subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
+            store.append(time.perf_counter() - start)
+    return statistics.median(a), statistics.median(b)
+
+
+def scaling(sizes=(100, 200, 400, 800, 1600)):
+    """Wall time of the cap to t = 8 at fixed CFL against N; slope on log-log."""
+    import avaflow1d
+    from avaflow1d.scene import load_scene
+
+    times = []
+    for i, n in enumerate((sizes[0],) + tuple(sizes)):
+        scene = load_scene(os.path.join(ROOT, "configs", "parabolic_cap.toml"),
+                           [f"domain.cells={n}", "output.times=[0,8]"])
+        start = time.perf_counter()
+        avaflow1d.run(scene)
+        if i:  # the first run only warms caches
+            times.append(time.perf_counter() - start)
+    slope = np.polyfit(np.log(sizes), np.log(times), 1)[0]
+    return sizes, times, slope
+
+
+def peak_rss(cells):
+    """Peak resident set (MiB) of a process that builds a noc run with `cells` cells and steps it."""
+    code = (
+        "import resource, sys; sys.path.insert(0, %r)\n"
+        "from speed import _cap_backend\n"
+        "b, s = _cap_backend(%d)\n"
+        "for _ in range(4): s = b.step(s, b.max_step(s))\n"
+        "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024)\n"
+    ) % (HERE, cells)
+    out = subprocess.run([sys.executable, "-c", code], check=True, capture_output=True, text=True)
+    return float(out.stdout.strip())
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--quick", action="store_true", help="small sizes, few repetitions (a smoke test)")
+    p.add_argument("-o", "--output", help="also write the report to this file")
+    args = p.parse_args(argv)
+    lines = []
+
+    def say(text=""):
+        print(text, flush=True)
+        lines.append(text)
+
+    from avaflow1d.solvers import solvers
+
+    with tempfile.TemporaryDirectory() as tmp:
+        reference = build_reference(tmp)
+        sizes = (1024,) if args.quick else (4096, 16384)
+        say("1. interior NOC step against the C reference (s per cell update)")
+        for n, t_py, t_c in interior_against_c(reference, sizes):
+            say(f"   N = {n:6d}: noc {t_py * 1e9:8.2f} ns, C {t_c * 1e9:8.2f} ns, ratio {t_py / t_c:6.2f}"
+                " (target <= 3)")
+    say("2. fixed per-step overhead (intercept of time per step against N <= 400)")
+    for solver, (a, b, times) in step_overhead(list(solvers), (50, 100) if args.quick else (50, 100, 200, 400)).items():
+        say(f"   {solver:10s}: {a * 1e6:8.1f} us per step + {b * 1e9:6.1f} ns per cell"
+            + ("  (target for noc-ft: <= 20 us)" if solver == "noc-ft" else ""))
+    exe = [sys.executable, "-m", "avaflow1d"]
+    with tempfile.TemporaryDirectory() as tmp:
+        out = os.path.join(tmp, "cap.nc")
+        run = exe + ["run", os.path.join(ROOT, "configs", "parabolic_cap.toml"), "-q", "-o", out]
+        subprocess.run(run, check=True, stdout=subprocess.DEVNULL)  # warm caches
+        bare = [sys.executable, "-c", "import numpy, xarray, netCDF4, pint"]
+        pairs = 3 if args.quick else 9
+        t_run, t_bare = paired(run, bare, pairs)
+        say("3. whole processes (medians of alternating pairs)")
+        say(f"   avaflow1d run parabolic_cap.toml {t_run:6.3f} s, bare imports {t_bare:6.3f} s, "
+            f"difference {t_run - t_bare:6.3f} s (target <= 0.6 s)")
+        t_help, t_pass = paired(exe + ["--help"], [sys.executable, "-c", "pass"], pairs)
+        say(f"   avaflow1d --help {t_help:6.3f} s, python -c pass {t_pass:6.3f} s, "
+            f"difference {t_help - t_pass:6.3f} s (target <= 0.2 s)")
+    sizes, times, slope = scaling((100, 200) if args.quick else (100, 200, 400, 800, 1600))
+    say("4. cost against N at fixed CFL (cap to t = 8)")
+    say("   " + ", ".join(f"N={n}: {t:.3f} s" for n, t in zip(sizes, times)) + f"; slope {slope:.2f} (target 2.0 +- 0.15)")
+    cells = (10_000, 100_000) if args.quick else (100_000, 1_000_000)
+    rss = [peak_rss(n) for n in cells]
+    say(f"   peak RSS: {cells[0]} cells {rss[0]:.0f} MiB, {cells[1]} cells {rss[1]:.0f} MiB")
+    if args.output:
+        os.makedirs(os.path.dirname(os.path.abspath(args.output)), exist_ok=True)
+        with open(args.output, "w", encoding="utf-8") as fh:
+            fh.write("\n".join(lines) + "\n")
+
+
+if __name__ == "__main__":
+    main()
