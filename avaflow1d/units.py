@@ -66,6 +66,9 @@ QUANTITY_KINDS = {
         ),
         QuantityKind("angle", {}, "radian", "an angle", '"40 deg"'),
         QuantityKind("curvature", {"[length]": -1}, "m-1", "an inverse length", '"0.01 1/m"'),
+        QuantityKind(
+            "diffusivity", {"[length]": 2, "[time]": -1}, "m2 s-1", "a diffusivity", '"0.5 m^2/s"'
+        ),
     )
 }
 

@@ -70,3 +70,13 @@ def test_failed_run_writes_what_it_had(tmp_path, monkeypatch, write_scene, capsy
 def test_help(args):
     proc = subprocess.run([sys.executable, "-m", "avaflow1d", *args], capture_output=True, text=True)
     assert proc.returncode == 0 and "usage: avaflow1d" in proc.stdout
+
+
+def test_solver_flag_validates_the_options_for_that_solver(tmp_path, capsys):
+    other = "lagrangian"
+    out = tmp_path / "s.nc"
+    assert main(["run", str(CONFIGS / "shock.toml"), "--solver", other, "-q", "-o", str(out),
+                 "--set", "output.times=[0,0.1]", "--set", "domain.cells=36"]) == 0
+    with xr.open_dataset(out) as ds:
+        assert ds.attrs["solver_name"] == other
+    assert "solver.reconstruction is not used by solver 'lagrangian'; ignored" in capsys.readouterr().err

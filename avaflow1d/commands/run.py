@@ -65,16 +65,16 @@ def main(args):
     from ..output.io import write_netcdf
     from ..scene import load_scene
 
-    scene = load_scene(args.scene, args.overrides)
+    overrides = list(args.overrides)
     if args.solver:
-        from ..solvers import get_solver
-
-        get_solver(args.solver)
+        # As an override, so that the scene's solver options are validated for it.
+        overrides.append(f"solver.name={args.solver}")
+    scene = load_scene(args.scene, overrides)
     out = _output_path(args, scene)
     progress = None if args.quiet else _Progress()
     status = 0
     try:
-        ds = run(scene, solver=args.solver, progress=progress)
+        ds = run(scene, progress=progress)
     except SimulationFailed as exc:
         ds = exc.dataset
         status = EXIT_FAILED_RUN

@@ -8,13 +8,14 @@
 """
 
 from .base import Backend, Observation, Problem
+from .lagrangian import Lagrangian
 from .noc import Noc
 from .registry import SolverRegistry
 
 __all__ = ["solvers", "Backend", "Problem", "Observation", "SolverRegistry", "get_solver"]
 
 #: Every registered backend, by name.
-solvers = SolverRegistry([Noc])
+solvers = SolverRegistry([Noc, Lagrangian])
 
 
 def get_solver(solver):
