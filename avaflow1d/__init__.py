@@ -20,6 +20,7 @@ __all__ = [
     "SceneError",
     "SimulationFailed",
     "write_netcdf",
+    "compare",
 ]
 
 _LAZY = {
@@ -31,6 +32,7 @@ _LAZY = {
     "SceneError": ("avaflow1d.errors", "SceneError"),
     "SimulationFailed": ("avaflow1d.errors", "SimulationFailed"),
     "write_netcdf": ("avaflow1d.output.io", "write_netcdf"),
+    "compare": ("avaflow1d.comparison", "compare"),
 }
 
 

@@ -59,11 +59,14 @@ def test_physical_units_are_udunits_strings():
         "output": {"times": ["0 s", "2 s"]},
     }
     ds = avaflow1d.run(load_scene_dict(doc))
-    units = {n: ds[n].attrs["units"] for n in ("x", "time", "h", "m", "u", "mass", "kappa", "zeta")}
-    assert units == {"x": "m", "time": "s", "h": "m", "m": "m2 s-1", "u": "m s-1", "mass": "m2",
+    units = {n: ds[n].attrs["units"] for n in ("x", "h", "m", "u", "mass", "kappa", "zeta")}
+    assert units == {"x": "m", "h": "m", "m": "m2 s-1", "u": "m s-1", "mass": "m2",
                      "kappa": "m-1", "zeta": "degree"}
+    from avaflow1d.output.attrs import TIME_UNITS
     from avaflow1d.units import registry
 
+    # CF wants a reference time on the time coordinate (see output/attrs.py).
+    assert ds["time"].attrs["units"] == TIME_UNITS and TIME_UNITS.startswith("s Since ")
     ureg = registry()
     for u in units.values():
         ureg.Unit(u)  # every string parses with the package's registry

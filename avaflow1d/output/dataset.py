@@ -109,10 +109,33 @@ def build_dataset(scene, backend, record):
     )
     ds["x_bounds"] = (("x", "nv"), np.stack([edges[:-1], edges[1:]], axis=1))
     ds["x_bounds"].attrs = {}
+    if track.has_map:
+        _add_map_coordinates(ds, track, scene.topography.crs, physical)
     ds.attrs = _global_attributes(scene, backend, record)
+    # time is the record dimension; CF checkers then accept x (an axis of no CF
+    # type) to its right.
+    ds.encoding["unlimited_dims"] = {"time"}
     for name in list(ds.variables):
-        ds[name].encoding["_FillValue"] = None if name in ("x", "time", "x_bounds") else np.nan
+        no_fill = name in ("x", "time", "x_bounds", "easting", "northing", "crs")
+        ds[name].encoding["_FillValue"] = None if no_fill else np.nan
     return ds
+
+
+def _add_map_coordinates(ds, track, crs, physical):
+    """Easting and northing as auxiliary coordinates of x, and the CRS as a grid mapping.
+
+    xarray writes the CF ``coordinates`` attribute of every variable on x itself.
+    """
+    east, north = track.easting_northing(ds["x"].values)
+    ds.coords["easting"] = ("x", np.asarray(east, dtype=float), attributes("easting", physical))
+    ds.coords["northing"] = ("x", np.asarray(north, dtype=float), attributes("northing", physical))
+    if crs:
+        from .attrs import crs_attributes
+
+        ds["crs"] = ((), np.int32(0), crs_attributes(crs))
+        for name, var in ds.data_vars.items():
+            if "x" in var.dims and name != "x_bounds":
+                var.attrs["grid_mapping"] = "crs"
 
 
 def _global_attributes(scene, backend, record):

@@ -1,0 +1,110 @@
+"""``avaflow1d plot``: the figures of a run, or of every paper problem."""
+
+from __future__ import annotations
+
+import os
+import sys
+
+NAME = "plot"
+
+
+def register(sub):
+    p = sub.add_parser(
+        "plot", help="draw the figures of a run (or of the paper problems)",
+        description="Draw a run's thickness profiles over the bed, its x-t diagram, its margin tracks "
+                    "(against the exact solution where there is one) and an animation (GIF; MP4 too "
+                    "when ffmpeg is there). With --paper, run every scene in configs/ and draw them all.")
+    p.add_argument("file", metavar="OUT.nc", nargs="?", help="a run's netCDF file")
+    p.add_argument("-o", "--output", metavar="STEM",
+                   help="file stem of the figures [default: OUT without .nc]")
+    p.add_argument("--paper", metavar="DIR",
+                   help="run every configs/*.toml and write its figures (and run files) to DIR")
+    p.add_argument("--configs", metavar="DIR", help="scene folder for --paper [default: the package's configs/]")
+    p.add_argument("--runs", metavar="DIR", help="with --paper, also write the runs' netCDF files to DIR")
+    p.add_argument("--no-animation", dest="animation", action="store_false", help="skip the animation")
+    p.add_argument("--table", metavar="TABLE.nc",
+                   help="draw the work-precision plot of a benchmark table (to STEM or TABLE.png)")
+    p.set_defaults(func=main)
+
+
+def configs_dir():
+    """The repository's configs/ folder (beside the package)."""
+    here = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    return os.path.join(os.path.dirname(here), "configs")
+
+
+def paper_figures(folder, configs=None, animation=True, frames=24, runs=None, progress=None):
+    """Run every scene in `configs` and draw its figures into `folder`.
+
+    Each scene runs as configured, but with `frames` + 1 evenly spaced output
+    times to its last one, so that the x-t diagram and the animation have
+    something to show.  With `runs`, the runs' netCDF files are written there.
+
+    Returns
+    -------
+    dict
+        Scene name -> list of files written.
+    """
+    import glob
+
+    from ..driver import run
+    from ..errors import SimulationFailed
+    from ..output.io import write_netcdf
+    from ..plot import plot_all
+    from ..scene import load_scene
+
+    configs = configs or configs_dir()
+    os.makedirs(folder, exist_ok=True)
+    out = {}
+    for path in sorted(glob.glob(os.path.join(configs, "*.toml"))):
+        name = os.path.splitext(os.path.basename(path))[0]
+        scene = load_scene(path)
+        t_end = scene.output.times[-1]
+        times = ", ".join(repr(float(t)) for t in [t_end * i / frames for i in range(frames + 1)])
+        scene = load_scene(path, [f"output.times=[{times}]"])
+        try:
+            ds = run(scene)
+        except SimulationFailed as exc:
+            ds = exc.dataset
+        files = []
+        if runs:
+            os.makedirs(runs, exist_ok=True)
+            files.append(write_netcdf(ds, os.path.join(runs, name + ".nc")))
+        files += plot_all(ds, os.path.join(folder, name), gif=animation)
+        out[name] = files
+        if progress:
+            progress(f"{name}: {', '.join(os.path.basename(f) for f in files)}")
+    return out
+
+
+def main(args):
+    import xarray as xr
+
+    from ..cli import EXIT_BAD_INPUT
+
+    if args.paper:
+        paper_figures(args.paper, args.configs, args.animation, runs=args.runs, progress=print)
+        return 0
+    if args.table:
+        from ..plot import plot_work_precision
+
+        with xr.open_dataset(args.table) as table:
+            table.load()
+        png = (args.output or os.path.splitext(args.table)[0]) + ".png"
+        print(plot_work_precision(table, png))
+        return 0
+    if not args.file:
+        print("avaflow1d: error: give OUT.nc, --table TABLE.nc or --paper DIR", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    from ..plot import plot_all
+
+    try:
+        with xr.open_dataset(args.file, engine="netcdf4") as ds:
+            ds.load()
+    except (OSError, ValueError) as exc:
+        print(f"avaflow1d: error: cannot read {args.file}: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    stem = args.output or os.path.splitext(args.file)[0]
+    for f in plot_all(ds, stem, gif=args.animation):
+        print(f)
+    return 0

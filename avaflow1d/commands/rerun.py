@@ -1,0 +1,79 @@
+"""``avaflow1d rerun``: rerun a file's scene from its provenance and diff the result."""
+
+from __future__ import annotations
+
+import os
+import sys
+
+NAME = "rerun"
+
+
+def register(sub):
+    r = sub.add_parser(
+        "rerun", help="rerun a run from the provenance in its file and diff against it",
+        description="Rebuild the scene from OUT.nc's provenance, rerun it with the same solver and "
+                    "options and compare h and m with the file; exit status 1 on a difference.")
+    r.add_argument("file", metavar="OUT.nc", help="a run's netCDF file")
+    r.add_argument("-o", "--output", metavar="RERUN.nc", help="also write the rerun's Dataset")
+    r.add_argument("--tolerance", type=float, metavar="X",
+                   help="largest allowed difference of h and m [default: bitwise identical]")
+    r.add_argument("-q", "--quiet", action="store_true", help="no table")
+    r.set_defaults(func=main)
+
+
+def rerun(ds):
+    """Run the scene of a run's Dataset again with the same solver and options.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A run's Dataset with its provenance attributes.
+
+    Returns
+    -------
+    xarray.Dataset
+    """
+    import json
+
+    from ..driver import run
+    from ..scene import load_scene_dict
+
+    scene = load_scene_dict(json.loads(ds.attrs["scene_json"]))
+    # Non-finite floats are kept as strings in the JSON (see output.dataset).
+    options = {k: float(v) if v in ("inf", "-inf", "nan") else v
+               for k, v in json.loads(ds.attrs["solver_options"]).items()}
+    return run(scene, solver=ds.attrs["solver_name"], raise_on_failure=False, **options)
+
+
+def main(args):
+    import xarray as xr
+
+    from .._version import __version__
+    from ..cli import EXIT_BAD_INPUT
+    from ..comparison import compare, format_table
+    from .diff import EXIT_DIFFERENT
+
+    try:
+        with xr.open_dataset(args.file, engine="netcdf4") as ds:
+            ds.load()
+    except (OSError, ValueError) as exc:
+        print(f"avaflow1d: error: cannot read {args.file}: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    missing = [k for k in ("scene_json", "solver_name", "solver_options") if k not in ds.attrs]
+    if missing:
+        print(f"avaflow1d: error: {args.file} has no provenance ({', '.join(missing)} missing)",
+              file=sys.stderr)
+        return EXIT_BAD_INPUT
+    if ds.attrs.get("avaflow1d_version") != __version__:
+        print(f"avaflow1d: warning: {args.file} was written by avaflow1d "
+              f"{ds.attrs.get('avaflow1d_version')}, this is {__version__}", file=sys.stderr)
+    again = rerun(ds)
+    if args.output:
+        from ..output.io import write_netcdf
+
+        write_netcdf(again, args.output)
+    again.attrs["title"] = f"rerun of {os.path.basename(args.file)}"
+    diff = compare(args.file, again, tolerance=args.tolerance)
+    if not args.quiet:
+        print(format_table(diff))
+    return EXIT_DIFFERENT if diff.attrs["tolerance_exceeded"] else 0
