@@ -93,8 +93,6 @@ def work_precision(problems=("cap", "shock"), solvers=None, quick=False, repeat=
         (E (84) at the final time), error_m (relative L1 of m), margin_error,
         shock_error, wall_time (s), steps, cell_updates_per_second, status.
     """
-    import xarray as xr
-
     from .driver import run
     from .errors import SimulationFailed
     from .scene import load_scene
@@ -126,36 +124,16 @@ def work_precision(problems=("cap", "shock"), solvers=None, quick=False, repeat=
                 if progress:
                     progress(f"{problem:6s} {solver:10s} {recon or '-':9s} {cells:5d} cells  "
                              f"E = {err:.3e}  {best:7.3f} s")
+    import xarray as xr
+
+    from .output.table import annotate_table
+
     columns = {k: [r[k] for r in rows] for k in rows[0]} if rows else {}
-    data = {}
-    for key, values in columns.items():
-        arr = np.asarray(values)
-        if arr.dtype.kind == "U":
-            arr = arr.astype(object)
-        data[key] = ("run", arr, _ATTRS[key])
-    ds = xr.Dataset(data, coords={"run": ("run", np.arange(len(rows)), {"long_name": "benchmark run"})})
-    ds.attrs = {
-        "title": "avaflow1d work-precision table",
-        "Conventions": "CF-1.11",
-        "comment": "wall times of whole runs measured in one process; compare them as ratios",
-    }
-    return ds
-
-
-_ATTRS = {
-    "problem": {"long_name": "benchmark problem"},
-    "solver": {"long_name": "solver backend"},
-    "reconstruction": {"long_name": "reconstruction of the backend"},
-    "cells": {"long_name": "number of grid cells", "units": "1"},
-    "error": {"long_name": "relative L1 error of h against exact cell averages (84)", "units": "1"},
-    "error_m": {"long_name": "relative L1 error of m against exact cell averages", "units": "1"},
-    "margin_error": {"long_name": "largest error of the front and tail positions", "units": "1"},
-    "shock_error": {"long_name": "error of the shock position", "units": "1"},
-    "wall_time": {"long_name": "wall time of the whole run", "units": "s"},
-    "steps": {"long_name": "elementary time steps", "units": "1"},
-    "cell_updates_per_second": {"long_name": "cell updates per second of the time loop", "units": "s-1"},
-    "status": {"long_name": "run status"},
-}
+    table = xr.Dataset({k: ("run", np.asarray(v)) for k, v in columns.items()})
+    return annotate_table(
+        table, title="avaflow1d work-precision table",
+        comment="wall times of whole runs measured in one process; compare them as ratios",
+    )
 
 
 def write_table(table, folder, stem="work_precision"):

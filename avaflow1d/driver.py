@@ -11,6 +11,9 @@ from .errors import SimulationFailed, StepRejected
 
 __all__ = ["run", "integrate", "RunRecord"]
 
+#: A stable step below this fraction of the run's duration means the run is stuck.
+_COLLAPSE = 1e-10
+
 
 @dataclass
 class RunRecord:
@@ -69,6 +72,11 @@ def integrate(backend, times, progress=None):
             while t < t_out:
                 remaining = t_out - t
                 dt_max = backend.max_step(state)
+                if not dt_max > _COLLAPSE * t_end:
+                    raise SimulationFailed(
+                        f"the time step collapsed to {dt_max:.3g} at t = {t:.6g} "
+                        f"(a cell closing up or a runaway speed)", time=t
+                    )
                 while True:
                     # Equal steps to the output time, never longer than the stable one.
                     n = max(1, math.ceil(remaining / dt_max * (1.0 - 1e-12)))

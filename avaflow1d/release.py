@@ -66,6 +66,10 @@ class _Cap(InitialProfile):
 class _Riemann(InitialProfile):
     def __init__(self, rel):
         self.rel = rel
+        # A dry side bounds the material (a dam break onto a dry bed).
+        lo = rel.position if rel.left_h == 0.0 else -np.inf
+        hi = rel.position if rel.right_h == 0.0 else np.inf
+        self.support = (lo, hi)
 
     def h(self, x):
         return np.where(np.asarray(x) < self.rel.position, self.rel.left_h, self.rel.right_h)

@@ -126,6 +126,9 @@ class Backend:
     OPTIONS: ClassVar[tuple] = ()
     #: Per-time scalar outputs beyond the common ones: name -> (long_name, kind).
     OUTPUTS: ClassVar[dict] = {}
+    #: False for a scheme known to break down where shocks form (it must then stop
+    #: with a clear `SimulationFailed`, never return corrupt data).
+    handles_shocks: ClassVar[bool] = True
 
     def __init__(self, problem: Problem, **options):
         self.problem = problem

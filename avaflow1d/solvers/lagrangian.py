@@ -209,6 +209,9 @@ class Lagrangian(Backend):
 
     name = "lagrangian"
     description = "Lagrangian moving mesh: material cells of fixed volume, leapfrog velocities"
+    # The velocity form puts shocks in the wrong place and cells invert where they
+    # form (docs/lagrangian.md).
+    handles_shocks = False
     OPTIONS = (
         Key("cells", "int", None, "Number of material cells [default: the number of grid cells "
             "the release covers].", minimum=2),
