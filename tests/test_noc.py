@@ -26,7 +26,7 @@ SHOCK_CASES = [(n, r, "jacobian") for n in (90, 360) for r in ("minmod", "mc")] 
     # The Jacobian-free predictor (48) with MC overshoots by 1.26e-3 at N = 90 (see
     # docs/numerics.md); it is held to the same figures with minmod and at N = 360.
     (90, "minmod", "jacobian-free"), (360, "minmod", "jacobian-free"), (360, "mc", "jacobian-free"),
-]
+] + [(n, r, "jacobian") for n in (90, 360) for r in ("weno2", "weno3")]
 
 
 @pytest.mark.parametrize("cells, reconstruction, predictor", SHOCK_CASES,

@@ -10,12 +10,13 @@
 from .base import Backend, Observation, Problem
 from .lagrangian import Lagrangian
 from .noc import Noc
+from .noc_ft import NocFt
 from .registry import SolverRegistry
 
 __all__ = ["solvers", "Backend", "Problem", "Observation", "SolverRegistry", "get_solver"]
 
 #: Every registered backend, by name.
-solvers = SolverRegistry([Noc, Lagrangian])
+solvers = SolverRegistry([Noc, NocFt, Lagrangian])
 
 
 def get_solver(solver):

@@ -16,7 +16,7 @@ from ..errors import SimulationFailed, StepRejected
 from ..physics.flux import velocity
 from ..scene.schema import Key
 from .base import Backend, Observation
-from .reconstruct import SLOPES
+from .reconstruct import RECONSTRUCTIONS, SLOPES
 
 __all__ = ["Noc", "NocState", "margins_by_threshold"]
 
@@ -114,13 +114,54 @@ def _drain(content, fh, convective, lam, first):
     return fh * factor, convective * factor
 
 
+@dataclass(frozen=True)
+class _Stage:
+    """What the predictor of one substep hands to the corrector.
+
+    Arrays are on the padded cells 1 .. n+2 (index 0 and n+1 are ghosts): the
+    averages h, m, undivided slopes dh, dm, curvatures ch, cm (None if linear),
+    the predictor's beta and the predicted point values hs, ms at t + dt/2.
+    """
+
+    state: NocState
+    n: int
+    kinds: dict
+    coef: dict
+    h: np.ndarray
+    m: np.ndarray
+    dh: np.ndarray
+    dm: np.ndarray
+    ch: np.ndarray | None
+    cm: np.ndarray | None
+    beta: np.ndarray
+    hs: np.ndarray
+    ms: np.ndarray
+
+
+@dataclass(frozen=True)
+class _Fluxes:
+    """The corrector's mass flux fh at the padded centres (after the draining
+    limiter) and the predicted point values hs, ms it came from."""
+
+    fh: np.ndarray
+    hs: np.ndarray
+    ms: np.ndarray
+
+
 class Noc(Backend):
-    """Staggered NOC scheme with limited or central slopes."""
+    """Staggered NOC scheme with limited, central or central-WENO reconstructions.
+
+    With a quadratic reconstruction (weno3, central3) the staggered averages are
+    still exact integrals (the centred quadratic part has zero mean over each half
+    cell), and the predictor and the quarter-point sources use the point values of
+    R_j (SPEC 4.1).
+    """
 
     name = "noc"
     description = "Nessyahu-Tadmor staggered central scheme (TVD limiters or central slopes)"
     OPTIONS = (
-        Key("reconstruction", "choice", "minmod", "Slopes of the piecewise-linear reconstruction.",
+        Key("reconstruction", "choice", "minmod", "Reconstruction: TVD-limited or unlimited central "
+            "slopes, central WENO (weno2 linear, weno3 quadratic) or the unlimited quadratic central3.",
             choices=tuple(SLOPES)),
         Key("predictor", "choice", "jacobian", "Half-step predictor: Jacobian times slopes (47) or "
             "limited flux slopes (48).", choices=("jacobian", "jacobian-free")),
@@ -139,12 +180,14 @@ class Noc(Backend):
         super().__init__(problem, **options)
         p = problem
         o = self.options
-        self.h_min = o["h_min"] if o["h_min"] is not None else 1e-4 * p.h_scale
+        # noc-ft has no vacuum threshold options (.get).
+        self.h_min = o.get("h_min") if o.get("h_min") is not None else 1e-4 * p.h_scale
         self.margin_threshold = (
-            o["margin_threshold"] if o["margin_threshold"] is not None else 1e-3 * p.h_scale
+            o.get("margin_threshold") if o.get("margin_threshold") is not None else 1e-3 * p.h_scale
         )
         self.h_dry = 1e-12 * p.h_scale
-        self.slope = SLOPES[o["reconstruction"]]
+        self.reconstruction = RECONSTRUCTIONS[o["reconstruction"]]
+        self.slope = self.reconstruction.slope
         self.dx = p.dx
         self.physics = p.physics
         self.switching = p.physics.switching
@@ -248,7 +291,21 @@ class Noc(Backend):
 
     def _substep(self, state, dt):
         """One staggered NT step of length dt (SPEC (42)-(47))."""
-        dx, lam = self.dx, dt / self.dx
+        return self._correct(self._predict(state, dt), dt)
+
+    def _reconstruct(self, state, hp, mp):
+        """Slopes and curvatures (d, c) of h and m on the padded cells 1 .. n+2.
+
+        c is None for a piecewise-linear reconstruction.  `NocFt` overrides this
+        to put the margin-cell reconstruction (51) in place.
+        """
+        dh, ch = self.reconstruction.coefficients(hp)
+        dm, cm = self.reconstruction.coefficients(mp)
+        return dh, dm, ch, cm
+
+    def _predict(self, state, dt):
+        """Reconstruction and half-step predictor (44)-(47) of one substep."""
+        dx = self.dx
         parity = state.parity
         kinds = {"left": self.problem.left, "right": self.problem.right}
         n = len(state.h)
@@ -258,23 +315,26 @@ class Noc(Backend):
             if kinds[side] == "outflow":
                 hp[list(idx)] = np.maximum(hp[list(idx)], 0.0)
         coef = self._coef[parity]
-        cc, cr, cl = coef["centre"], coef["right"], coef["left"]
+        cc = coef["centre"]
         h, m = hp[1:-1], mp[1:-1]            # cells with a full stencil: 0 and n+1 are ghosts
-        dh, dm = self.slope(hp), self.slope(mp)
+        dh, dm, ch, cm = self._reconstruct(state, hp, mp)
         dh = np.clip(dh, -2.0 * h, 2.0 * h)  # keeps the reconstructed h >= 0 in every cell
-        u = velocity(h, m, self.h_dry)
+        # Point values at the centres: the cell averages unless R_j is quadratic.
+        hc = h if ch is None else np.maximum(h - ch / 12.0, 0.0)
+        mc = m if cm is None else m - cm / 12.0
+        u = velocity(hc, mc, self.h_dry)
 
         beta = cc.beta_act
         if self.switching:
-            beta = self._predictor_beta(cc, dh, dm, u, m)
+            beta = self._predictor_beta(cc, dh, dm, u, mc)
         # Predictor (47)/(48): w + dt/2 w_t, friction as a threshold.
         if self.options["predictor"] == "jacobian":
             ht = -dm / dx
-            mt = -((beta * h - u * u) * dh + 2.0 * u * dm) / dx
+            mt = -((beta * hc - u * u) * dh + 2.0 * u * dm) / dx
             if cc.dbeta_act is not None:
                 dbeta = cc.dbeta_act if not self.switching else np.where(beta == cc.beta_act,
                                                                          cc.dbeta_act, cc.dbeta_pass)
-                mt = mt - 0.5 * h * h * dbeta
+                mt = mt - 0.5 * hc * hc * dbeta
         else:
             fh = mp
             up = velocity(hp, mp, self.h_dry)
@@ -282,10 +342,10 @@ class Noc(Backend):
             fm = mp * up + 0.5 * beta_p * hp * hp
             ht = -self.slope(fh) / dx
             mt = -self.slope(fm) / dx
-        hs = np.maximum(h + 0.5 * dt * ht, 0.0)
-        ms = m + 0.5 * dt * (mt + h * cc.drive)
+        hs = np.maximum(hc + 0.5 * dt * ht, 0.0)
+        ms = mc + 0.5 * dt * (mt + hc * cc.drive)
         if cc.resist is not None:
-            ms = threshold_friction(ms, 0.5 * dt * h * resistance(cc, u))
+            ms = threshold_friction(ms, 0.5 * dt * hc * resistance(cc, u))
         # Walls: the predicted ghost state mirrors the inner one (gravity does not
         # mirror by itself), so no mass crosses the wall; a staggered cell centred
         # on a wall has no mass flux at its centre.
@@ -297,6 +357,22 @@ class Noc(Backend):
             hs[n + 1], ms[n + 1] = hs[n - parity], -ms[n - parity]
             if parity == 1:
                 ms[n] = 0.0
+        return _Stage(state, n, kinds, coef, h, m, dh, dm, ch, cm, beta, hs, ms)
+
+    def _new_contents(self, stage, a, b):
+        """NT averages (42) of the new cells between padded cells a and b = a + 1."""
+        hc = 0.5 * (stage.h[a] + stage.h[b]) + 0.125 * (stage.dh[a] - stage.dh[b])
+        mc = 0.5 * (stage.m[a] + stage.m[b]) + 0.125 * (stage.dm[a] - stage.dm[b])
+        return hc, mc
+
+    def _correct(self, stage, dt):
+        """Corrector (42), (43), (45) of one substep from the predicted `stage`."""
+        dx, lam = self.dx, dt / self.dx
+        state, n, kinds = stage.state, stage.n, stage.kinds
+        parity = state.parity
+        cc, cr, cl = stage.coef["centre"], stage.coef["right"], stage.coef["left"]
+        h, dh, dm, beta = stage.h, stage.dh, stage.dm, stage.beta
+        hs, ms = stage.hs, stage.ms
         us = velocity(hs, ms, self.h_dry)
         pressure = 0.5 * hs * hs
         convective = ms * us
@@ -308,20 +384,27 @@ class Noc(Backend):
             ba, bb = self._corrector_beta(cc, us, hs, a, b)
         else:
             ba, bb = beta[a], beta[b]
-        content = 0.5 * (h[a] + h[b]) + 0.125 * (dh[a] - dh[b])
+        content, m_content = self._new_contents(stage, a, b)
         fh, convective = _drain(content, ms, convective, lam, a[0])
         ms = fh
         fm_a = convective[a] + ba * pressure[a]
         fm_b = convective[b] + bb * pressure[b]
         h_new = content - lam * (fh[b] - fh[a])
-        hq1 = np.maximum(hs[a] + 0.25 * dh[a], 0.0)
-        hq2 = np.maximum(hs[b] - 0.25 * dh[b], 0.0)
+        # Quarter points (45): predicted centre value plus the reconstruction's
+        # increment from x_j to x_j +- dx/4 (c (1/16 - 0) for a quadratic).
+        qh_a, qh_b = 0.25 * dh[a], -0.25 * dh[b]
+        qm_a, qm_b = 0.25 * dm[a], -0.25 * dm[b]
+        if stage.ch is not None:
+            qh_a, qh_b = qh_a + stage.ch[a] / 16.0, qh_b + stage.ch[b] / 16.0
+            qm_a, qm_b = qm_a + stage.cm[a] / 16.0, qm_b + stage.cm[b] / 16.0
+        hq1 = np.maximum(hs[a] + qh_a, 0.0)
+        hq2 = np.maximum(hs[b] + qh_b, 0.0)
         q1, q2 = cr.take(a), cl.take(b)
-        m_new = (0.5 * (m[a] + m[b]) + 0.125 * (dm[a] - dm[b]) - lam * (fm_b - fm_a)
+        m_new = (m_content - lam * (fm_b - fm_a)
                  + 0.5 * dt * (hq1 * q1.drive + hq2 * q2.drive))
         if cc.resist is not None:
-            mq1 = ms[a] + 0.25 * dm[a]
-            mq2 = ms[b] - 0.25 * dm[b]
+            mq1 = ms[a] + qm_a
+            mq2 = ms[b] + qm_b
             limit = 0.5 * dt * (hq1 * resistance(q1, velocity(hq1, mq1, self.h_dry))
                                 + hq2 * resistance(q2, velocity(hq2, mq2, self.h_dry)))
             m_new = threshold_friction(m_new, limit)
@@ -346,12 +429,17 @@ class Noc(Backend):
             left = dx * (0.5 * h[first] + 0.125 * dh[first] + lam * ms[first])
             right = dx * (0.5 * h[last] - 0.125 * dh[last] - lam * ms[last])
 
-        if self.options["vacuum"] == "cut-off":
+        if self.options.get("vacuum", "tracked") == "cut-off":
             # Staggered cells straddling a boundary keep their content, so the
             # boundary budget stays exact.
             lo, hi = (0, len(h_new)) if new_parity == 0 else (1, len(h_new) - 1)
             h_new, m_new = self._cutoff(h_new, m_new, lo, hi)
-        return NocState(h_new, m_new, new_parity, state.inflow_left + left, state.inflow_right + right)
+        new = NocState(h_new, m_new, new_parity, state.inflow_left + left, state.inflow_right + right)
+        return self._finish(stage, dt, new, _Fluxes(fh, hs, stage.ms))
+
+    def _finish(self, stage, dt, new, fluxes):
+        """Hook after the corrector (front tracking patches the margin cells here)."""
+        return new
 
     def _predictor_beta(self, cc, dh, dm, u, m):
         # sign(du/dx) in a cell: h u' = m' - u h'.  Differences at rounding level

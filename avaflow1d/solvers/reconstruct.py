@@ -1,15 +1,19 @@
-"""Piecewise-linear reconstructions: undivided slopes w'_j of cell averages.
+"""Reconstructions of cell averages: undivided slopes w'_j and WENO curvatures.
 
-Every function takes an array of cell averages ``w`` (length L, ghost cells
-included) and returns the slopes of cells 1 .. L-2 (length L-2).  The
-reconstruction in cell j is ``w_j + (x - x_j) w'_j / dx``.
+Every slope function takes an array of cell averages ``w`` (length L, ghost
+cells included) and returns the slopes of cells 1 .. L-2 (length L-2).  The
+piecewise-linear reconstruction in cell j is ``w_j + (x - x_j) w'_j / dx``; the
+quadratic central WENO (`weno3`) adds a centred curvature term (`Reconstruction`).
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
-__all__ = ["SLOPES", "minmod2", "minmod3"]
+__all__ = ["SLOPES", "RECONSTRUCTIONS", "Reconstruction", "minmod2", "minmod3", "weno2", "weno3",
+           "weno3_coefficients", "one_sided_quadratic", "half_contents", "point_value"]
 
 
 def minmod2(a, b):
@@ -67,3 +71,133 @@ SLOPES = {
     "vanleer": vanleer,
     "superbee": superbee,
 }
+
+
+# -- central WENO (Levy, Puppo & Russo 1999; SPEC section 4.1) ------------------
+#: Regularisation eps_w of the smoothness indicators (SPEC 4.1, Levy-Puppo-Russo).
+#: It is absolute, for data of order one: where the squared differences fall below
+#: it (a smooth crest), the weights return to the linear ones C_k, which is what
+#: keeps weno3 from clipping the cap's maximum.  SPEC's ~1e-6 is too small for the
+#: thin cap of Table I (h ~ 0.2, differences ~ 1e-3 per cell at 400 cells): weno3
+#: then leaves 3 local maxima on the crest at t = 8 (minmod: 4); 1e-5 leaves one
+#: (tests/test_weno.py) and keeps the shock's overshoot at 4.6e-4 (1e-4 gives
+#: 1.1e-3, over the core acceptance's 1e-3).
+WENO_EPS = 1e-5
+
+
+def weno2(w):
+    """Piecewise-linear central WENO slope omega_L (b - a) + omega_R (c - b).
+
+    Linear weights C_L = C_R = 1/2, smoothness indicators IS = (difference)^2.
+    """
+    a, b = _differences(w)
+    eps = WENO_EPS
+    al = 0.5 / (eps + a * a) ** 2
+    ar = 0.5 / (eps + b * b) ** 2
+    return (al * a + ar * b) / (al + ar)
+
+
+def weno3_coefficients(w):
+    """Slope B and curvature C of the central WENO quadratic R_j of SPEC 4.1.
+
+    R_j(y) = w_j - C/12 + B y/dx + C (y/dx)^2 keeps the cell average w_j.
+
+    Returns
+    -------
+    slope, curvature : ndarray
+        Both of length ``len(w) - 2``.
+    """
+    a, b = _differences(w)
+    second = b - a
+    eps = WENO_EPS
+    il, ir = a * a, b * b
+    ic = (13.0 / 3.0) * second * second + 0.25 * (a + b) ** 2
+    al = 0.25 / (eps + il) ** 2
+    ar = 0.25 / (eps + ir) ** 2
+    ac = 0.5 / (eps + ic) ** 2
+    total = al + ar + ac
+    slope = (al * a + ar * b + ac * 0.5 * (a + b)) / total
+    return slope, ac / total * second
+
+
+def central3_coefficients(w):
+    """Slope and curvature of the quadratic P_C with the averages of cells j-1, j, j+1.
+
+    The unlimited counterpart of `weno3` (its central polynomial alone): point
+    values third-order accurate in smooth flow, no control of oscillations.
+    """
+    a, b = _differences(w)
+    return 0.5 * (a + b), b - a
+
+
+def weno3(w):
+    """Slope at the centre of the central WENO quadratic (see `weno3_coefficients`)."""
+    return weno3_coefficients(w)[0]
+
+
+def one_sided_quadratic(w0, w1, w2):
+    """Slope at the centre of cell 0 exact for quadratics: (3 w0 - 4 w1 + w2)/2.
+
+    w1, w2 are the next two cells away from the margin side (so for a front at
+    the right, w1 = w_{j-1}, w2 = w_{j-2} and the result is the undivided slope
+    d/dx times dx; for a tail, pass the right neighbours and negate).
+    """
+    return 0.5 * (3.0 * w0 - 4.0 * w1 + w2)
+
+
+@dataclass(frozen=True)
+class Reconstruction:
+    """A reconstruction of cell averages: per-cell slope and curvature.
+
+    In cell j, ``R_j(y) = w_j - c_j/12 + d_j y/dx + c_j (y/dx)^2``, ``y = x - x_j``
+    (c = 0 for the piecewise-linear ones).  The centred quadratic part
+    ``c ((y/dx)^2 - 1/12)`` integrates to zero over each half cell, so the
+    staggered averages of (42) depend on d only; c enters the point values.
+
+    Attributes
+    ----------
+    name : str
+    slope : callable
+        ``w -> d`` on cells 1 .. L-2 of the padded averages.
+    coefficients : callable
+        ``w -> (d, c)``; c is None for a linear reconstruction.
+    """
+
+    name: str
+    slope: object
+    coefficients: object
+
+    @property
+    def quadratic(self):
+        return self.name in _QUADRATIC
+
+
+def _linear(slope):
+    return lambda w: (slope(w), None)
+
+
+#: Slope functions by reconstruction name.
+SLOPES["weno2"] = weno2
+SLOPES["weno3"] = weno3
+
+SLOPES["central3"] = central
+
+_QUADRATIC = {"weno3": weno3_coefficients, "central3": central3_coefficients}
+
+#: Reconstructions by name (the piecewise-linear ones and the quadratic weno3, central3).
+RECONSTRUCTIONS = {
+    name: Reconstruction(name, f, _QUADRATIC.get(name, _linear(f))) for name, f in SLOPES.items()
+}
+
+
+def half_contents(w, d):
+    """Averages over dx of the left and right halves of each cell: w/2 -+ d/8."""
+    return 0.5 * w - 0.125 * d, 0.5 * w + 0.125 * d
+
+
+def point_value(w, d, c, y):
+    """R_j at y (in units of dx) from the centre; c may be None."""
+    out = w + d * y
+    if c is not None:
+        out = out + c * (y * y - 1.0 / 12.0)
+    return out
