@@ -20,6 +20,7 @@ __all__ = [
     "SceneError",
     "SimulationFailed",
     "write_netcdf",
+    "sweep",
     "compare",
 ]
 
@@ -32,6 +33,9 @@ _LAZY = {
     "SceneError": ("avaflow1d.errors", "SceneError"),
     "SimulationFailed": ("avaflow1d.errors", "SimulationFailed"),
     "write_netcdf": ("avaflow1d.output.io", "write_netcdf"),
+    # Modules are named "sweeps" and "comparison": a submodule named like the
+    # function would shadow it once imported.
+    "sweep": ("avaflow1d.sweeps", "sweep"),
     "compare": ("avaflow1d.comparison", "compare"),
 }
 

@@ -36,7 +36,12 @@ def test_python_examples_run(name, code, tmp_path, monkeypatch):
     exec(compile(code, f"<{name}>", "exec"), {"__name__": "__doc_example__", "TMP": str(tmp_path)})
 
 
-COMMANDS = [(n, line.strip()) for n, body in blocks("sh") for line in body.splitlines()
+def _lines(body):
+    """Shell lines with backslash continuations joined."""
+    return body.replace("\\\n", " ").splitlines()
+
+
+COMMANDS = [(n, line.strip()) for n, body in blocks("sh") for line in _lines(body)
             if line.strip().startswith("avaflow1d ")]
 
 
