@@ -226,11 +226,13 @@ def test_margin_reaching_a_boundary_stops_the_run_with_a_message(side):
 
 
 def test_release_without_vacuum_runs_as_plain_noc():
-    """Nothing to track (a Riemann jump): the NOC scheme itself, margins NaN."""
+    """Nothing to track (a Riemann jump): the NOC scheme itself, margins by threshold."""
     ft = avaflow1d.run(load_scene_dict(scene_doc(SHOCK, solver__name="noc-ft")))
     plain = avaflow1d.run(load_scene_dict(scene_doc(SHOCK)))
     np.testing.assert_array_equal(ft.h.values, plain.h.values)
-    assert np.all(np.isnan(ft.x_front.values)) and np.all(np.isnan(ft.u_front.values))
+    np.testing.assert_array_equal(ft.x_front.values, plain.x_front.values)
+    np.testing.assert_array_equal(ft.x_tail.values, plain.x_tail.values)
+    assert np.all(np.isnan(ft.u_front.values))
 
 
 def test_state_beyond_the_margins_is_vacuum_after_one_step():

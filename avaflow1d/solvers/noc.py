@@ -16,6 +16,7 @@ from ..errors import SimulationFailed, StepRejected
 from ..physics.flux import velocity
 from ..scene.schema import Key
 from .base import Backend, Observation
+from .rest import apply_rest_slopes, resting_slopes
 from .reconstruct import RECONSTRUCTIONS, SLOPES
 
 __all__ = ["Noc", "NocState", "margins_by_threshold"]
@@ -38,6 +39,8 @@ class NocState:
     inflow_left, inflow_right : float
         Mass that has entered through x_min and x_max since t = 0 (exact at
         parity 0).
+    rest : ndarray or None
+        Resting slopes of h (`avaflow1d.solvers.rest`).
     """
 
     h: np.ndarray
@@ -45,6 +48,9 @@ class NocState:
     parity: int = 0
     inflow_left: float = 0.0
     inflow_right: float = 0.0
+    #: Slopes of h that split resting cells back into the halves they were made of
+    #: (NaN where a cell is not at rest; None: none at rest), see `rest.py`.
+    rest: np.ndarray | None = None
 
 
 def threshold_friction(m_trial, limit):
@@ -311,14 +317,24 @@ class Noc(Backend):
         n = len(state.h)
         hp = self._pad(state.h, parity, kinds, {s: v[0] for s, v in self._inflow.items()}, 1.0)
         mp = self._pad(state.m, parity, kinds, {s: v[1] for s, v in self._inflow.items()}, -1.0)
-        for side, idx in (("left", (0, 1)), ("right", (-1, -2))):
+        for side, idx, edge in (("left", [0, 1], 2), ("right", [-1, -2], -3)):
             if kinds[side] == "outflow":
-                hp[list(idx)] = np.maximum(hp[list(idx)], 0.0)
+                # h extrapolated (82), but never below 0; the ghosts move with the
+                # boundary cell's velocity, so a thinning tail cannot leave a ghost
+                # with momentum and no mass.
+                hp[idx] = np.maximum(hp[idx], 0.0)
+                mp[idx] = hp[idx] * velocity(hp[edge], mp[edge], self.h_dry)
         coef = self._coef[parity]
         cc = coef["centre"]
         h, m = hp[1:-1], mp[1:-1]            # cells with a full stencil: 0 and n+1 are ghosts
         dh, dm, ch, cm = self._reconstruct(state, hp, mp)
         dh = np.clip(dh, -2.0 * h, 2.0 * h)  # keeps the reconstructed h >= 0 in every cell
+        if state.rest is not None:
+            # Material at rest is split back into exactly the halves it came from.
+            stored = np.concatenate([[np.nan], state.rest, [np.nan]])
+            dh = apply_rest_slopes(dh, stored)
+            if ch is not None:
+                ch = np.where(np.isnan(stored), ch, 0.0)
         # Point values at the centres: the cell averages unless R_j is quadratic.
         hc = h if ch is None else np.maximum(h - ch / 12.0, 0.0)
         mc = m if cm is None else m - cm / 12.0
@@ -429,12 +445,18 @@ class Noc(Backend):
             left = dx * (0.5 * h[first] + 0.125 * dh[first] + lam * ms[first])
             right = dx * (0.5 * h[last] - 0.125 * dh[last] - lam * ms[last])
 
+        rest = resting_slopes(h, dh, ms, m_new, a, b)
         if self.options.get("vacuum", "tracked") == "cut-off":
             # Staggered cells straddling a boundary keep their content, so the
             # boundary budget stays exact.
             lo, hi = (0, len(h_new)) if new_parity == 0 else (1, len(h_new) - 1)
+            before = h_new.copy()
             h_new, m_new = self._cutoff(h_new, m_new, lo, hi)
-        new = NocState(h_new, m_new, new_parity, state.inflow_left + left, state.inflow_right + right)
+            rest[h_new != before] = np.nan
+        if np.isnan(rest).all():
+            rest = None
+        new = NocState(h_new, m_new, new_parity, state.inflow_left + left, state.inflow_right + right,
+                       rest)
         return self._finish(stage, dt, new, _Fluxes(fh, hs, stage.ms))
 
     def _finish(self, stage, dt, new, fluxes):

@@ -40,6 +40,8 @@ _ON_FACE = 1e-12
 #: between them: each margin's velocity fit and one-sided slope has inner cells of its
 #: own); a shorter avalanche is advanced as a similarity cap (`NocFt._short_step`).
 _MIN_CELLS = 3
+#: Cells next to each new margin cell that keep the tracking update's contents.
+_REST_GUARD = 3
 
 
 @dataclass(frozen=True)
@@ -251,8 +253,9 @@ class NocFt(Noc):
         lo, hi = problem.initial.support
         self.h_min = 0.0
         self.margin_threshold = 0.0
-        # A release without vacuum (a Riemann jump) has no margin to track: it runs
-        # as plain `noc`, and x_front, x_tail, u_front, u_tail are NaN.
+        # A release without vacuum on both sides (a Riemann jump, a dam break) has
+        # no pair of margins to track: it runs as plain `noc`, which reports its
+        # margins by threshold; u_front and u_tail are NaN.
         self._plain = None
         if not (np.isfinite(lo) and np.isfinite(hi)):
             own = {k.name for k in Noc.OPTIONS}
@@ -352,8 +355,8 @@ class NocFt(Noc):
 
     def observe(self, state):
         if self._plain is not None:
-            obs = self._plain.observe(state)
-            obs.x_front = obs.x_tail = math.nan
+            obs = self._plain.observe(state)   # margins by threshold, as noc reports them
+            obs.scalars = {"u_front": math.nan, "u_tail": math.nan}
             return obs
         assert state.parity == 0
         return Observation(state.h.copy(), state.m.copy(), state.x_front, state.x_tail,
@@ -531,8 +534,15 @@ class NocFt(Noc):
         m_new[:lo] = 0.0
         # Margins stay inside the domain, so nothing crosses a boundary: the NT
         # boundary terms, which assume NT contents in the boundary cells, do not apply.
+        rest = None
+        if new.rest is not None:
+            # The margin cells and the cells the tidy-up may touch are the
+            # tracking update's, not the resting split's.
+            rest = new.rest.copy()
+            rest[:lo + _REST_GUARD] = np.nan
+            rest[max(hi + 1 - _REST_GUARD, 0):] = np.nan
         tracked = NocFtState(h_new, m_new, 1 - parity, state.inflow_left, state.inflow_right,
-                             x_front=out[1]["x"], x_tail=out[-1]["x"],
+                             rest, x_front=out[1]["x"], x_tail=out[-1]["x"],
                              u_front=out[1]["u"], u_tail=out[-1]["u"])
         return self._tidy(tracked, reset=True)
 

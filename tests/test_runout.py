@@ -1,0 +1,76 @@
+"""The paper's problem 3 (configs/runout.toml): an avalanche comes to rest on the run-out
+and a shock travels back upslope (SPEC 6.3, issue 5)."""
+
+import math
+
+import numpy as np
+import pytest
+
+import avaflow1d
+from conftest import CONFIGS
+
+TIMES = [0.0, 3.0, 6.0, 9.0, 12.0, 15.0, 18.0, 21.0, 24.0, 27.0, 30.0, 45.0, 60.0]
+
+
+def run(solver, cells=180):
+    return avaflow1d.run(CONFIGS / "runout.toml", solver=solver,
+                         overrides=[f"domain.cells={cells}", f"output.times={TIMES}"])
+
+
+def steepest_rise(ds, t, x_from=15.0):
+    """Position of the steepest upward step of h (downslope) beyond x_from."""
+    h = ds.h.sel(time=t).values
+    x = ds.x.values
+    g = np.where(x[:-1] > x_from, np.diff(h), -np.inf)
+    j = int(np.argmax(g))
+    return 0.5 * (x[j] + x[j + 1]), g[j]
+
+
+@pytest.fixture(scope="module", params=["noc", "noc-ft"])
+def runout(request):
+    return request.param, run(request.param)
+
+
+def test_mass_positivity(runout):
+    _, ds = runout
+    assert np.all(np.isfinite(ds.h.values)) and float(ds.h.min()) >= 0.0
+    budget = ds.mass - ds.mass[0] - ds.mass_inflow_left - ds.mass_inflow_right
+    assert np.all(np.abs(budget.values) <= 1e-12 * float(ds.mass[0]))
+
+
+def test_front_stops_and_a_shock_travels_upslope(runout):
+    _, ds = runout
+    front = ds.x_front.sel(time=[18.0, 24.0, 30.0, 60.0]).values
+    assert 30.5 < front[0] < 33.0 and np.ptp(front) < 0.05
+    positions = [steepest_rise(ds, t) for t in (15.0, 18.0, 21.0, 24.0)]
+    xs = [p for p, _ in positions]
+    assert all(jump > 0.1 for _, jump in positions)          # a shock has formed
+    assert all(b <= a for a, b in zip(xs, xs[1:])) and xs[-1] < xs[0] - 2.0   # and moves upslope
+
+
+def test_noc_holds_the_deposit_where_friction_can(runout):
+    """Wherever zeta <= delta: u = 0 exactly and h unchanged to 1e-12 from t = 30 to 60."""
+    solver, ds = runout
+    if solver != "noc":
+        pytest.skip("noc-ft's resting margins creep: test_noc_ft_deposit_does_not_creep (xfail)")
+    rest = ds.zeta.values <= 30.0 + 1e-12
+    late = ds.sel(time=[30.0, 45.0, 60.0])
+    assert np.all(late.u.values[:, rest] == 0.0)
+    dh = np.abs(late.h.values[-1] - late.h.values[0])[rest]
+    assert dh.max() <= 1e-12 * float(ds.h.max())
+
+
+def test_noc_ft_deposit_is_exactly_at_rest(runout):
+    """With tracked margins the whole deposit stops: |u| = 0 everywhere from t = 24."""
+    solver, ds = runout
+    if solver != "noc-ft":
+        pytest.skip("plain noc keeps a thin back edge sliding on the incline (docs/rest.md)")
+    assert np.all(np.abs(ds.u.sel(time=[24.0, 30.0, 45.0, 60.0]).values) <= 1e-10)
+
+
+@pytest.mark.xfail(strict=True, reason="issue 5 target not reached: the tracked margins of a "
+                   "resting deposit creep, relative L1 change of h 1.3e-4 from t = 30 to 60")
+def test_noc_ft_deposit_does_not_creep():
+    ds = run("noc-ft")
+    a, b = ds.h.sel(time=30.0).values, ds.h.sel(time=60.0).values
+    assert np.abs(b - a).sum() / np.abs(a).sum() < 1e-6
