@@ -548,6 +548,8 @@ def _read_json(path):
 def _encoded(ds):
     """`ds` with CF encodings: no fill value on coordinates, NaN on float data."""
     ds = ds.copy()
+    if "time" in ds.dims:
+        ds.encoding["unlimited_dims"] = {"time"}
     for name, var in ds.variables.items():
         if name in ds.coords or name == "x_bounds":
             var.encoding = {"_FillValue": None}
@@ -609,13 +611,13 @@ def _assemble(plan, parts):
 
     coords = {
         "member": ("member", np.arange(n, dtype=np.int64),
-                   {"long_name": "sweep member", "standard_name": "realization"}),
+                   {"long_name": "sweep member", "standard_name": "realization", "units": "1"}),
         "time": ("time", times, dict(first["time"].attrs) if first is not None else {"long_name": "time"}),
         "x": ("x", scene.domain.centres, dict(first["x"].attrs) if first is not None else {"long_name": "x"}),
     }
     for key, values in plan.axes:
         column = [dict(m.split("=", 1) for m in member)[key] for member in plan.members]
-        coords[key] = _coordinate(key, column, scene)
+        coords[coordinate_name(key)] = _coordinate(key, column, scene)
     if first is not None and "x_bounds" in first:
         data["x_bounds"] = (first["x_bounds"].dims, first["x_bounds"].values, {})
     else:
@@ -668,6 +670,14 @@ def _common_attrs(ran, data, order):
     return attrs
 
 
+def coordinate_name(key):
+    """The member coordinate of a varied key: ``material.basal_friction`` ->
+    ``material__basal_friction`` (CF names take letters, digits and underscores;
+    the double underscore keeps it apart from per-member variables such as
+    ``solver_name``); the key itself is its ``scene_key`` attribute."""
+    return key.replace(".", "__")
+
+
 def _coordinate(key, texts, scene):
     """The coordinate of a varied key: magnitudes (with units) where numeric, else the texts."""
     import numpy as np
@@ -677,7 +687,7 @@ def _coordinate(key, texts, scene):
     from .scene.schema import Setting, quantity
     from .units import QUANTITY_KINDS
 
-    attrs = {"long_name": f"swept scene key {key}", "sweep_values": json.dumps(list(texts))}
+    attrs = {"long_name": f"swept scene key {key}", "scene_key": key, "sweep_values": json.dumps(list(texts))}
     schema_key = _schema_key(key)
     values = [parse_override(f"{key}={t}")[1] for t in texts]
     kind = schema_key.kind if schema_key is not None else None

@@ -87,6 +87,11 @@ KINDS = {
         scene_doc(CAP, output__times=[0.0, 1.0], solver__reconstruction="minmod", domain__cells=60)))),
     "exact diff": lambda: compare(_cap(), exact=True),
     "benchmark table": _table,
+    "bench command table": lambda: __import__("avaflow1d.bench", fromlist=["x"]).work_precision(
+        ("shock",), ["noc"], quick=True),
+    "sweep": lambda: avaflow1d.sweep(load_scene_dict(scene_doc(CAP, output__times=[0.0, 0.5], domain__cells=40)),
+                                     ["material.basal_friction=26deg,28deg", "solver.reconstruction=minmod,mc"],
+                                     workers=0, progress=False),
 }
 
 

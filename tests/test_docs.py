@@ -32,7 +32,10 @@ PYTHON = list(blocks("python"))
 
 @pytest.mark.parametrize("name, code", PYTHON, ids=[f"{n}-{i}" for i, (n, _) in enumerate(PYTHON)])
 def test_python_examples_run(name, code, tmp_path, monkeypatch):
-    monkeypatch.chdir(ROOT)
+    # In a fresh folder that sees the configs, so examples that write files leave
+    # the repository alone.
+    monkeypatch.chdir(tmp_path)
+    os.symlink(ROOT / "configs", tmp_path / "configs")
     exec(compile(code, f"<{name}>", "exec"), {"__name__": "__doc_example__", "TMP": str(tmp_path)})
 
 

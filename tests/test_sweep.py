@@ -114,9 +114,9 @@ def test_product_sweep_on_cluster(client, small, tmp_path):
                          scheduler=client, output=out, progress=False)
     assert ds.sizes["member"] == 6 and ds["h"].dims == ("member", "time", "x")
     assert ds.time.values.tolist() == [0.0, 0.5, 1.0]
-    np.testing.assert_allclose(ds["material.basal_friction"].values, [26, 26, 28, 28, 30, 30], rtol=1e-14)
-    assert ds["material.basal_friction"].attrs["units"] == "degree"
-    assert ds["solver.cfl"].values.tolist() == [0.2, 0.3] * 3
+    np.testing.assert_allclose(ds["material__basal_friction"].values, [26, 26, 28, 28, 30, 30], rtol=1e-14)
+    assert ds["material__basal_friction"].attrs["units"] == "degree"
+    assert ds["solver__cfl"].values.tolist() == [0.2, 0.3] * 3
     assert member_overrides(ds, 3) == ["material.basal_friction=28.0 deg", "solver.cfl=0.3"]
     assert list(ds["status"].values) == ["success"] * 6
     assert not os.path.exists(str(out) + ".parts")  # complete: the parts are gone
@@ -131,9 +131,9 @@ def test_zipped_sweep_on_cluster(client, small):
                                  "release.height": [0.8, 1.0, 1.2]},
                          zip=True, scheduler=client.scheduler.address, progress=False)
     assert ds.sizes["member"] == 3
-    np.testing.assert_allclose(ds["material.basal_friction"].values, [25, 27, 29], rtol=1e-14)
-    assert ds["release.height"].values.tolist() == [0.8, 1.0, 1.2]
-    assert ds["release.height"].attrs["units"] == "1"  # a dimensionless scene
+    np.testing.assert_allclose(ds["material__basal_friction"].values, [25, 27, 29], rtol=1e-14)
+    assert ds["release__height"].values.tolist() == [0.8, 1.0, 1.2]
+    assert ds["release__height"].attrs["units"] == "1"  # a dimensionless scene
     assert member_overrides(ds, 2) == ["material.basal_friction=29deg", "release.height=1.2"]
     for i in range(3):
         assert_member_is_run(ds, i, small)
@@ -271,7 +271,7 @@ def test_cli_sweep(small, tmp_path, capsys):
     assert "sweep: 2 members (success 1, invalid 1)" in captured.out
     assert "member 1 invalid" in captured.err
     with xr.open_dataset(out) as ds:
-        assert ds["solver.name"].values.tolist() == ["noc", "noc"]
+        assert ds["solver__name"].values.tolist() == ["noc", "noc"]
         assert ds["status"].values.tolist() == ["success", "invalid"]
     assert main(["sweep", str(small), "--vary", "domain.cells=10,20", "-o", str(out)]) == 2
     assert "cannot be varied" in capsys.readouterr().err
