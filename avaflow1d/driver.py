@@ -118,8 +118,9 @@ def run(scene, solver=None, *, overrides=(), progress=None, raise_on_failure=Tru
     scene : Scene or str or os.PathLike
         A validated scene, or the path of a scene file.
     solver : str or Backend subclass, optional
-        Overrides ``[solver] name``; options given in the scene that the new
-        backend does not take are dropped.
+        Overrides ``[solver] name``.  With a scene file the name is applied as an
+        override, so the file's options are validated for that solver; with a
+        `Scene`, options the new backend does not take are dropped.
     overrides : iterable of str
         ``"section.key=value"`` items applied when `scene` is a path.
     progress : callable, optional
@@ -140,6 +141,11 @@ def run(scene, solver=None, *, overrides=(), progress=None, raise_on_failure=Tru
     from .solvers import Problem, get_solver
 
     if isinstance(scene, (str, os.PathLike)):
+        overrides = list(overrides)
+        if isinstance(solver, str):
+            # As an override, so that the file's solver options are validated
+            # for this solver (and its own options are kept).
+            overrides.append(f"solver.name={solver}")
         scene = load_scene(scene, overrides)
     backend_cls = get_solver(solver if solver is not None else scene.solver.name)
     scene_options = dict(scene.solver.options)

@@ -84,3 +84,11 @@ def test_registry_accepts_names_and_classes():
     assert avaflow1d.run(scene, solver=Noc).attrs["solver_name"] == "noc"
     with pytest.raises(OptionError, match="solver.reconstrution is not an option of solver 'noc'"):
         avaflow1d.run(scene, reconstrution="mc")
+
+
+def test_solver_argument_keeps_that_solvers_options(write_scene):
+    """run(path, solver=...) validates the file's options for that solver."""
+    path = write_scene(scene_doc(CAP, output__times=[0.0, 0.2], solver__viscosity=0.02,
+                                 solver__reconstruction=None))
+    ds = avaflow1d.run(path, solver="lagrangian")
+    assert json.loads(ds.attrs["solver_options"])["viscosity"] == 0.02
