@@ -18,7 +18,8 @@ import os
 
 import numpy as np
 
-__all__ = ["compare", "remap", "shock_position", "format_table", "exact_dataset"]
+__all__ = ["compare", "remap", "shock_position", "format_table", "exact_dataset",
+           "material_cell_errors"]
 
 
 def remap(values, edges_from, edges_to):
@@ -382,3 +383,30 @@ def format_table(diff):
                  f"({verdict} tolerance {tol:g})" if np.isfinite(tol) else
                  f"{diff.attrs['compared_measure']}: {diff.attrs['max_difference']:.3e}")
     return "\n".join(lines)
+
+
+def material_cell_errors(ds, exact):
+    """E (84) on a Lagrangian run's own material cells, per output time.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A ``lagrangian`` run (native ``node_x`` and ``cell_h``).
+    exact : SimilarityCap
+        The exact solution.
+
+    Returns
+    -------
+    average, centre : ndarray
+        Against the exact averages over the material cells, and against the exact
+        values at their centres (the measure that reproduces the paper's columns).
+    """
+    average, centre = [], []
+    for t in ds.time.values:
+        b = ds.node_x.sel(time=t).values
+        h = ds.cell_h.sel(time=t).values
+        hbar, _ = exact.cell_averages(b, t)
+        hc = exact.h(0.5 * (b[1:] + b[:-1]), t)
+        average.append(np.abs(h - hbar).sum() / hbar.sum())
+        centre.append(np.abs(h - hc).sum() / hc.sum())
+    return np.array(average), np.array(centre)

@@ -13,6 +13,7 @@ Usage: ``python benchmarks/table1.py [--quick]`` (``--quick`` skips the comparis
 from __future__ import annotations
 
 import math
+import pathlib
 import sys
 import time
 
@@ -20,7 +21,7 @@ import numpy as np
 
 import avaflow1d
 from avaflow1d.exact import exact_solution
-from avaflow1d.scene import load_scene_dict
+from avaflow1d.scene import load_scene
 
 TIMES = [1.0, 2.0, 4.0, 6.0, 8.0]
 #: Table I of the paper (scale 1e-4): NFT(90), NFT(180), NFT(360), order.
@@ -29,23 +30,15 @@ PAPER = {1.0: (6.429, 1.023, 0.150, 2.77), 2.0: (16.521, 2.217, 0.303, 2.87),
          8.0: (22.648, 2.620, 0.311, 3.07)}
 CELLS = (100, 200, 400)
 
-CAP = {
-    "scene": {"title": "Table I cap", "units": "dimensionless"},
-    "domain": {"x_min": 0.0, "x_max": 320.0 / 9.0, "cells": 400},
-    "topography": {"kind": "plane", "inclination": 40.0},
-    "material": {"basal_friction": 30.0, "internal_friction": 30.0},
-    "release": {"kind": "cap", "centre": 4.0, "half_length": 3.2, "height": 1.0, "velocity": 1.2},
-    "boundaries": {"left": "free", "right": "free"},
-    "solver": {"name": "noc-ft", "cfl": 0.3, "reconstruction": "central"},
-    "output": {"times": [0.0] + TIMES},
-}
+#: The Table I cap: configs/parabolic_cap.toml (domain [0, 320/9], CFL 0.3, central slopes).
+CONFIG = pathlib.Path(__file__).resolve().parents[1] / "configs" / "parabolic_cap.toml"
 
 
 def scene(cells, **solver):
-    doc = {k: dict(v) for k, v in CAP.items()}
-    doc["domain"]["cells"] = cells
-    doc["solver"].update(solver)
-    return load_scene_dict(doc)
+    """The cap on `cells` cells with noc-ft (or the backend and options in `solver`)."""
+    options = {"name": "noc-ft", **solver}
+    return load_scene(CONFIG, [f"domain.cells={cells}", f"output.times={[0.0] + TIMES}"]
+                      + [f"solver.{k}={v}" for k, v in options.items()])
 
 
 def run(cells, **solver):

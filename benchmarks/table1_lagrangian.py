@@ -14,9 +14,14 @@ from __future__ import annotations
 
 import argparse
 import math
+import pathlib
 import time
 
 import numpy as np
+
+from avaflow1d.comparison import material_cell_errors
+
+CONFIG = pathlib.Path(__file__).resolve().parents[1] / "configs" / "parabolic_cap.toml"
 
 TIMES = [1.0, 2.0, 4.0, 6.0, 8.0]
 PAPER = {16: [17.130, 17.764, 18.888, 19.474, 19.526], 32: [2.937, 3.664, 4.413, 4.658, 4.830]}
@@ -24,18 +29,11 @@ PAPER_ORDER = [2.54, 2.28, 2.10, 2.06, 2.02]
 
 
 def scene_for(cells, dt):
-    from avaflow1d.scene import load_scene_dict
+    """The Table I cap (configs/parabolic_cap.toml) on `cells` material cells."""
+    from avaflow1d.scene import load_scene
 
-    return load_scene_dict({
-        "scene": {"title": "cap", "units": "dimensionless"},
-        "domain": {"x_min": 0.0, "x_max": 320.0 / 9.0, "cells": 100},
-        "topography": {"kind": "plane", "inclination": 40.0},
-        "material": {"basal_friction": 30.0, "internal_friction": 30.0},
-        "release": {"kind": "cap", "centre": 4.0, "half_length": 3.2, "height": 1.0, "velocity": 1.2},
-        "boundaries": {"left": "free", "right": "free"},
-        "solver": {"name": "lagrangian", "cells": cells, "dt": dt},
-        "output": {"times": TIMES},
-    })
+    return load_scene(CONFIG, ["domain.cells=100", "solver.name=lagrangian", f"solver.cells={cells}",
+                               f"solver.dt={dt}", f"output.times={TIMES}"])
 
 
 def errors(cells, dt):
@@ -47,17 +45,10 @@ def errors(cells, dt):
     ds = avaflow1d.run(scene)
     seconds = time.perf_counter() - start
     cap = avaflow1d.exact_solution(scene)
-    avg, ctr = [], []
-    for t in TIMES:
-        b = ds.node_x.sel(time=t).values
-        h = ds.cell_h.sel(time=t).values
-        hbar, _ = cap.cell_averages(b, t)
-        hc = cap.h(0.5 * (b[1:] + b[:-1]), t)
-        avg.append(np.abs(h - hbar).sum() / hbar.sum())
-        ctr.append(np.abs(h - hc).sum() / hc.sum())
+    avg, ctr = material_cell_errors(ds, cap)
     t = TIMES[-1]
     margins = (float(ds.x_tail.sel(time=t)) - cap.tail(t), float(ds.x_front.sel(time=t)) - cap.front(t))
-    return np.array(avg), np.array(ctr), margins, seconds
+    return avg, ctr, margins, seconds
 
 
 def main(argv=None):

@@ -80,3 +80,12 @@ def test_solver_flag_validates_the_options_for_that_solver(tmp_path, capsys):
     with xr.open_dataset(out) as ds:
         assert ds.attrs["solver_name"] == other
     assert "solver.reconstruction is not used by solver 'lagrangian'; ignored" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("command", [["plot"], ["rerun"], ["plot", "--table"]])
+def test_unreadable_file_is_bad_input(command, tmp_path, capsys):
+    path = tmp_path / "broken.nc"
+    path.write_bytes(b"not netCDF")
+    assert main(command + [str(path)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"avaflow1d: error: cannot read {path}: ") and err.count("\n") == 1

@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 import avaflow1d
+from avaflow1d.comparison import material_cell_errors
 from avaflow1d.errors import SimulationFailed
 from avaflow1d.scene import load_scene, load_scene_dict
 from avaflow1d.solvers import Problem
@@ -29,16 +30,7 @@ def cap_run(cells, dt=1e-3, times=TABLE_TIMES, **solver):
 
 def table1_errors(scene, ds):
     """E (84) on the material cells, against exact cell averages and centre values."""
-    cap = avaflow1d.exact_solution(scene)
-    average, centre = [], []
-    for t in ds.time.values:
-        b = ds.node_x.sel(time=t).values
-        h = ds.cell_h.sel(time=t).values
-        hbar, _ = cap.cell_averages(b, t)
-        hc = cap.h(0.5 * (b[1:] + b[:-1]), t)
-        average.append(np.abs(h - hbar).sum() / hbar.sum())
-        centre.append(np.abs(h - hc).sum() / hc.sum())
-    return np.array(average), np.array(centre)
+    return material_cell_errors(ds, avaflow1d.exact_solution(scene))
 
 
 @pytest.fixture(scope="module")

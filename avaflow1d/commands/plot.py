@@ -78,9 +78,8 @@ def paper_figures(folder, configs=None, animation=True, frames=24, runs=None, pr
 
 
 def main(args):
-    import xarray as xr
-
     from ..cli import EXIT_BAD_INPUT
+    from .common import read_dataset
 
     if args.paper:
         paper_figures(args.paper, args.configs, args.animation, runs=args.runs, progress=print)
@@ -88,8 +87,7 @@ def main(args):
     if args.table:
         from ..plot import plot_work_precision
 
-        with xr.open_dataset(args.table) as table:
-            table.load()
+        table = read_dataset(args.table)
         png = (args.output or os.path.splitext(args.table)[0]) + ".png"
         print(plot_work_precision(table, png))
         return 0
@@ -98,12 +96,7 @@ def main(args):
         return EXIT_BAD_INPUT
     from ..plot import plot_all
 
-    try:
-        with xr.open_dataset(args.file, engine="netcdf4") as ds:
-            ds.load()
-    except (OSError, ValueError) as exc:
-        print(f"avaflow1d: error: cannot read {args.file}: {exc}", file=sys.stderr)
-        return EXIT_BAD_INPUT
+    ds = read_dataset(args.file)
     stem = args.output or os.path.splitext(args.file)[0]
     for f in plot_all(ds, stem, gif=args.animation):
         print(f)

@@ -46,19 +46,13 @@ def rerun(ds):
 
 
 def main(args):
-    import xarray as xr
-
     from .._version import __version__
     from ..cli import EXIT_BAD_INPUT
     from ..comparison import compare, format_table
+    from .common import read_dataset
     from .diff import EXIT_DIFFERENT
 
-    try:
-        with xr.open_dataset(args.file, engine="netcdf4") as ds:
-            ds.load()
-    except (OSError, ValueError) as exc:
-        print(f"avaflow1d: error: cannot read {args.file}: {exc}", file=sys.stderr)
-        return EXIT_BAD_INPUT
+    ds = read_dataset(args.file)
     missing = [k for k in ("scene_json", "solver_name", "solver_options") if k not in ds.attrs]
     if missing:
         print(f"avaflow1d: error: {args.file} has no provenance ({', '.join(missing)} missing)",
