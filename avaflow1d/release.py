@@ -34,9 +34,6 @@ class InitialProfile:
         width = np.diff(edges)
         return hi / width, mi / width
 
-    def breakpoints(self):
-        """Positions where the data jump or kink (for splitting integrals)."""
-        return ()
 
 
 class _Cap(InitialProfile):
@@ -59,8 +56,6 @@ class _Cap(InitialProfile):
         w = np.diff(edges)
         return h * w, m * w
 
-    def breakpoints(self):
-        return self.support
 
 
 class _Riemann(InitialProfile):
@@ -84,8 +79,6 @@ class _Riemann(InitialProfile):
         return (left * r.left_h + right * r.right_h,
                 left * r.left_h * r.left_u + right * r.right_h * r.right_u)
 
-    def breakpoints(self):
-        return (self.rel.position,)
 
 
 class _Table(InitialProfile):

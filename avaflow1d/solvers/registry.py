@@ -45,9 +45,6 @@ class SolverRegistry(Mapping):
             + suggest(solver, self._backends),
         )
 
-    def describe(self):
-        """(name, description) of every backend."""
-        return [(n, b.description) for n, b in self._backends.items()]
 
 
 def validate_options(name, raw, setting):
