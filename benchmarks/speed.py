@@ -52,16 +52,16 @@ def build_reference(folder):
 def _timeit(fn, repeat=7, number=None):
     """Median seconds per call."""
     if number is None:
-        start = time.perf_counter()
+        start = time.process_time()
         fn()
-        once = time.perf_counter() - start
+        once = time.process_time() - start
         number = max(1, int(0.05 / max(once, 1e-9)))
     samples = []
     for _ in range(repeat):
-        start = time.perf_counter()
+        start = time.process_time()
         for _ in range(number):
             fn()
-        samples.append((time.perf_counter() - start) / number)
+        samples.append((time.process_time() - start) / number)
     return statistics.median(samples)
 
 
@@ -125,8 +125,12 @@ def paired(cmd_a, cmd_b, pairs=9, env=None):
     return statistics.median(a), statistics.median(b)
 
 
-def scaling(sizes=(100, 200, 400, 800, 1600)):
-    """Wall time of the cap to t = 8 at fixed CFL against N; slope on log-log."""
+def scaling(sizes=(400, 800, 1600, 3200, 6400)):
+    """CPU time of the whole run of the cap to t = 8 at fixed CFL against N; slope on log-log.
+
+    Steps grow as N and each costs a fixed part plus a part per cell, so the
+    slope tends to 2 once the per-cell part dominates (N of a few hundred).
+    """
     import avaflow1d
     from avaflow1d.scene import load_scene
 
@@ -134,10 +138,10 @@ def scaling(sizes=(100, 200, 400, 800, 1600)):
     for i, n in enumerate((sizes[0],) + tuple(sizes)):
         scene = load_scene(os.path.join(ROOT, "configs", "parabolic_cap.toml"),
                            [f"domain.cells={n}", "output.times=[0,8]"])
-        start = time.perf_counter()
+        start = time.process_time()
         avaflow1d.run(scene)
         if i:  # the first run only warms caches
-            times.append(time.perf_counter() - start)
+            times.append(time.process_time() - start)
     slope = np.polyfit(np.log(sizes), np.log(times), 1)[0]
     return sizes, times, slope
 
@@ -170,7 +174,7 @@ def main(argv=None):
 
     with tempfile.TemporaryDirectory() as tmp:
         reference = build_reference(tmp)
-        sizes = (1024,) if args.quick else (4096, 16384)
+        sizes = (1024,) if args.quick else (4096, 16384, 65536)
         say("1. interior NOC step against the C reference (s per cell update)")
         for n, t_py, t_c in interior_against_c(reference, sizes):
             say(f"   N = {n:6d}: noc {t_py * 1e9:8.2f} ns, C {t_c * 1e9:8.2f} ns, ratio {t_py / t_c:6.2f}"
@@ -193,7 +197,7 @@ def main(argv=None):
         t_help, t_pass = paired(exe + ["--help"], [sys.executable, "-c", "pass"], pairs)
         say(f"   avaflow1d --help {t_help:6.3f} s, python -c pass {t_pass:6.3f} s, "
             f"difference {t_help - t_pass:6.3f} s (target <= 0.2 s)")
-    sizes, times, slope = scaling((100, 200) if args.quick else (100, 200, 400, 800, 1600))
+    sizes, times, slope = scaling((200, 400) if args.quick else (400, 800, 1600, 3200, 6400))
     say("4. cost against N at fixed CFL (cap to t = 8)")
     say("   " + ", ".join(f"N={n}: {t:.3f} s" for n, t in zip(sizes, times)) + f"; slope {slope:.2f} (target 2.0 +- 0.15)")
     cells = (10_000, 100_000) if args.quick else (100_000, 1_000_000)

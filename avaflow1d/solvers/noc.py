@@ -8,16 +8,14 @@ only holds the coefficient arrays of the fixed point sets and the options.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from ..errors import SimulationFailed, StepRejected
-from ..physics.flux import velocity
 from ..scene.schema import Key
 from .base import Backend, Observation
-from .rest import apply_rest_slopes, resting_slopes
-from .reconstruct import RECONSTRUCTIONS, SLOPES
+from .reconstruct import RECONSTRUCTIONS, SLOPES, WENO_EPS
 
 __all__ = ["Noc", "NocState", "margins_by_threshold"]
 
@@ -89,35 +87,6 @@ def margins_by_threshold(x, h, threshold, x_min, x_max):
     else:
         tail = x[k] - (h[k] - threshold) / (h[k] - h[k - 1]) * dx
     return float(tail), float(front)
-
-
-def _drain(content, fh, convective, lam, first):
-    """Scale the mass fluxes leaving a new cell so that it cannot go negative.
-
-    New cell k lies between the old cells first + k and first + k + 1; the mass
-    flux at an old centre is taken from its upwind (donor) new cell.  Where the
-    outflow of a cell exceeds its content, its outgoing fluxes (and the
-    convective momentum they carry) are scaled by content/outflow: the
-    draining-time idea of Bollermann, Chen, Kurganov and Noelle (2013).  It is
-    conservative and inactive wherever the cell keeps mass.
-    """
-    k = np.arange(len(content))
-    left, right = fh[first + k], fh[first + k + 1]
-    outflow = lam * (np.maximum(right, 0.0) + np.maximum(-left, 0.0))
-    short = outflow > content
-    if not short.any():
-        return fh, convective
-    # (1 - 1e-14) keeps the result >= 0 despite rounding.
-    theta = np.ones(len(content))
-    theta[short] = content[short] / outflow[short] * (1.0 - 1e-14)
-    factor = np.ones(len(fh))
-    centres = first + np.arange(len(content) + 1)       # old centres between new cells
-    donor_left = k                                       # new cell left of centre first + k + 1
-    pos = fh[centres[1:]] > 0.0
-    factor[centres[1:][pos]] = theta[donor_left[pos]]
-    neg = fh[centres[:-1]] < 0.0
-    factor[centres[:-1][neg]] = theta[k[neg]]
-    return fh * factor, convective * factor
 
 
 @dataclass(frozen=True)
@@ -200,6 +169,58 @@ class Noc(Backend):
         self._coef = [self._point_sets(parity) for parity in (0, 1)]
         h0, m0 = p.initial.cell_averages(p.edges)
         self._inflow = {"left": (h0[0], m0[0]), "right": (h0[-1], m0[-1])}
+        self._compile_options()
+
+    def _compile_options(self):
+        """The options and coefficients in the form the kernels take (`kernels`)."""
+        from . import kernels as k   # numba loads with the first backend, not at import
+
+        self._k = k
+        o, c0 = self.options, self._coef[0]["centre"]
+        iopt = np.zeros(k.IOPT_SIZE, np.int64)
+        iopt[k.IOPT_RECON] = k.RECON[o["reconstruction"]]
+        iopt[k.IOPT_JACOBIAN_FREE] = o["predictor"] == "jacobian-free"
+        iopt[k.IOPT_SWITCHING] = self.switching
+        iopt[k.IOPT_REST_ACTIVE] = o["k_rest"] == "active"
+        iopt[k.IOPT_DBETA] = c0.dbeta_act is not None
+        iopt[k.IOPT_RESIST] = c0.resist is not None
+        iopt[k.IOPT_U2] = c0.resist_u2 is not None
+        iopt[k.IOPT_LEFT] = k.SIDE[self.problem.left]
+        iopt[k.IOPT_RIGHT] = k.SIDE[self.problem.right]
+        # noc-ft has no vacuum option: its margins are tracked.
+        iopt[k.IOPT_CUTOFF] = o.get("vacuum", "tracked") == "cut-off"
+        fopt = np.zeros(k.FOPT_SIZE)
+        fopt[k.FOPT_DX], fopt[k.FOPT_H_DRY], fopt[k.FOPT_H_MIN] = self.dx, self.h_dry, self.h_min
+        (fopt[k.FOPT_IN_LH], fopt[k.FOPT_IN_LM]), (fopt[k.FOPT_IN_RH], fopt[k.FOPT_IN_RM]) = (
+            self._inflow["left"], self._inflow["right"])
+        fopt[k.FOPT_WENO_EPS], fopt[k.FOPT_ROUNDING], fopt[k.FOPT_CFL_LIMIT] = WENO_EPS, _ROUNDING, CFL_LIMIT
+        self._iopt, self._fopt = iopt, fopt
+        fields = ("beta_act", "beta_pass", "dbeta_act", "dbeta_pass", "drive", "resist", "resist_u2")
+        self._coef_array = []
+        for sets in self._coef:
+            arr = np.zeros((3, k.FIELDS, len(sets["centre"].x)))
+            for i, name in enumerate(("centre", "right", "left")):
+                c = sets[name]
+                views = {}
+                for j, field in enumerate(fields):
+                    value = getattr(c, field)
+                    if value is not None:
+                        arr[i, j] = value
+                        views[field] = arr[i, j]
+                    else:
+                        views[field] = None
+                # The Coefficients share the kernel's memory (a run of 10^6 cells
+                # would otherwise hold both), keeping which arrays are the same.
+                if c.beta_pass is c.beta_act:
+                    views["beta_pass"] = views["beta_act"]
+                if c.dbeta_pass is c.dbeta_act:
+                    views["dbeta_pass"] = views["dbeta_act"]
+                sets[name] = replace(c, **views)
+            self._coef_array.append(arr)
+        self._no_rest = np.empty(1)
+        # Subclasses that patch a hook run the substep piece by piece.
+        hooks = ("_substep", "_predict", "_reconstruct", "_new_contents", "_correct", "_finish")
+        self._fused = all(getattr(type(self), h) is getattr(Noc, h) for h in hooks)
 
     # -- fixed point sets ------------------------------------------------------
     def _point_sets(self, parity):
@@ -231,15 +252,28 @@ class Noc(Backend):
         return 2.0 * self.problem.cfl * self.dx / max(self._max_speed(state), 1e-300)
 
     def step(self, state, dt):
-        half = 0.5 * dt
-        mid = self._substep(state, half)
-        speed = self._max_speed(mid)
-        if half * speed / self.dx > CFL_LIMIT:
-            raise StepRejected(
-                2.0 * self.problem.cfl * self.dx / speed,
-                f"Courant number {half * speed / self.dx:.3f} > {CFL_LIMIT} in the second half step",
-            )
-        return self._substep(mid, half)
+        # (type(self)._substep is looked up here: tests patch it to force failures.)
+        if not self._fused or type(self)._substep is not _FUSED_SUBSTEP:
+            half = 0.5 * dt
+            mid = self._substep(state, half)
+            speed = self._max_speed(mid)
+            if half * speed / self.dx > CFL_LIMIT:
+                raise self._rejected(half, speed)
+            return self._substep(mid, half)
+        rest = state.rest
+        status, h, m, rest, any_rest, left, right, speed = self._k.step(
+            state.h, state.m, self._no_rest if rest is None else rest, rest is not None,
+            self._coef_array[0], self._coef_array[1], self._iopt, self._fopt, dt)
+        if status:
+            raise self._rejected(0.5 * dt, speed)
+        return NocState(h, m, 0, state.inflow_left + left, state.inflow_right + right,
+                        rest if any_rest else None)
+
+    def _rejected(self, half, speed):
+        return StepRejected(
+            2.0 * self.problem.cfl * self.dx / speed,
+            f"Courant number {half * speed / self.dx:.3f} > {CFL_LIMIT} in the second half step",
+        )
 
     def observe(self, state):
         assert state.parity == 0
@@ -266,235 +300,80 @@ class Noc(Backend):
 
     # -- the scheme ----------------------------------------------------------------
     def _max_speed(self, state):
-        c = self._coef[state.parity]["centre"]
-        u = velocity(state.h, state.m, self.h_dry)
-        beta = c.beta_pass[1:-1] if self.switching else c.beta_act[1:-1]
-        beta = np.maximum(beta, c.beta_act[1:-1])
-        return float(np.max(np.abs(u) + np.sqrt(beta * np.maximum(state.h, 0.0)), initial=0.0))
-
-    def _pad(self, w, parity, side_kind, inflow, sign):
-        """Two ghost cells on each side of w for the boundary kinds."""
-        out = np.empty(len(w) + 4)
-        out[2:-2] = w
-        for side in ("left", "right"):
-            kind = side_kind[side]
-            cells = w if side == "left" else w[::-1]
-            if kind == "free":
-                g = (cells[0], cells[0])
-            elif kind == "outflow":
-                e = (4.0 * cells[0] - cells[1]) / 3.0
-                g = (e, e)
-            elif kind == "inflow":
-                g = (inflow[side], inflow[side])
-            else:  # wall: mirror about the face (parity 0) or the centre (parity 1)
-                off = parity
-                g = (sign * cells[off], sign * cells[off + 1])
-            if side == "left":
-                out[1], out[0] = g
-            else:
-                out[-2], out[-1] = g
-        return out
+        return float(self._k.max_speed(state.h, state.m, self._coef_array[state.parity],
+                                       self.switching, self.h_dry))
 
     def _substep(self, state, dt):
         """One staggered NT step of length dt (SPEC (42)-(47))."""
-        return self._correct(self._predict(state, dt), dt)
+        if not self._fused:
+            return self._correct(self._predict(state, dt), dt)
+        rest = state.rest
+        h, m, rest, any_rest, left, right = self._k.substep(
+            state.h, state.m, state.parity, self._no_rest if rest is None else rest, rest is not None,
+            self._coef_array[state.parity], self._iopt, self._fopt, dt)
+        return NocState(h, m, 1 - state.parity, state.inflow_left + left, state.inflow_right + right,
+                        rest if any_rest else None)
 
+    # -- the substep piece by piece: the hooks of subclasses (front tracking) ----------
     def _reconstruct(self, state, hp, mp):
         """Slopes and curvatures (d, c) of h and m on the padded cells 1 .. n+2.
 
         c is None for a piecewise-linear reconstruction.  `NocFt` overrides this
         to put the margin-cell reconstruction (51) in place.
         """
-        dh, ch = self.reconstruction.coefficients(hp)
-        dm, cm = self.reconstruction.coefficients(mp)
-        return dh, dm, ch, cm
+        n = len(hp) - 2
+        dh, ch, dm, cm = (np.empty(n) for _ in range(4))
+        kind, eps = self._iopt[self._k.IOPT_RECON], WENO_EPS
+        quadratic = self._k.reconstruct(hp, kind, eps, dh, ch)
+        self._k.reconstruct(mp, kind, eps, dm, cm)
+        return (dh, dm, ch, cm) if quadratic else (dh, dm, None, None)
 
     def _predict(self, state, dt):
         """Reconstruction and half-step predictor (44)-(47) of one substep."""
-        dx = self.dx
-        parity = state.parity
-        kinds = {"left": self.problem.left, "right": self.problem.right}
-        n = len(state.h)
-        hp = self._pad(state.h, parity, kinds, {s: v[0] for s, v in self._inflow.items()}, 1.0)
-        mp = self._pad(state.m, parity, kinds, {s: v[1] for s, v in self._inflow.items()}, -1.0)
-        for side, idx, edge in (("left", [0, 1], 2), ("right", [-1, -2], -3)):
-            if kinds[side] == "outflow":
-                # h extrapolated (82), but never below 0; the ghosts move with the
-                # boundary cell's velocity, so a thinning tail cannot leave a ghost
-                # with momentum and no mass.
-                hp[idx] = np.maximum(hp[idx], 0.0)
-                mp[idx] = hp[idx] * velocity(hp[edge], mp[edge], self.h_dry)
-        coef = self._coef[parity]
-        cc = coef["centre"]
-        h, m = hp[1:-1], mp[1:-1]            # cells with a full stencil: 0 and n+1 are ghosts
+        parity, n = state.parity, len(state.h)
+        hp, mp = self._k.pad(state.h, state.m, parity, self._iopt, self._fopt)
         dh, dm, ch, cm = self._reconstruct(state, hp, mp)
-        dh = np.clip(dh, -2.0 * h, 2.0 * h)  # keeps the reconstructed h >= 0 in every cell
-        if state.rest is not None:
-            # Material at rest is split back into exactly the halves it came from.
-            stored = np.concatenate([[np.nan], state.rest, [np.nan]])
-            dh = apply_rest_slopes(dh, stored)
-            if ch is not None:
-                ch = np.where(np.isnan(stored), ch, 0.0)
-        # Point values at the centres: the cell averages unless R_j is quadratic.
-        hc = h if ch is None else np.maximum(h - ch / 12.0, 0.0)
-        mc = m if cm is None else m - cm / 12.0
-        u = velocity(hc, mc, self.h_dry)
-
-        beta = cc.beta_act
-        if self.switching:
-            beta = self._predictor_beta(cc, dh, dm, u, mc)
-        # Predictor (47)/(48): w + dt/2 w_t, friction as a threshold.
-        if self.options["predictor"] == "jacobian":
-            ht = -dm / dx
-            mt = -((beta * hc - u * u) * dh + 2.0 * u * dm) / dx
-            if cc.dbeta_act is not None:
-                dbeta = cc.dbeta_act if not self.switching else np.where(beta == cc.beta_act,
-                                                                         cc.dbeta_act, cc.dbeta_pass)
-                mt = mt - 0.5 * hc * hc * dbeta
-        else:
-            fh = mp
-            up = velocity(hp, mp, self.h_dry)
-            beta_p = np.concatenate([[beta[0]], beta, [beta[-1]]])
-            fm = mp * up + 0.5 * beta_p * hp * hp
-            ht = -self.slope(fh) / dx
-            mt = -self.slope(fm) / dx
-        hs = np.maximum(hc + 0.5 * dt * ht, 0.0)
-        ms = mc + 0.5 * dt * (mt + hc * cc.drive)
-        if cc.resist is not None:
-            ms = threshold_friction(ms, 0.5 * dt * hc * resistance(cc, u))
-        # Walls: the predicted ghost state mirrors the inner one (gravity does not
-        # mirror by itself), so no mass crosses the wall; a staggered cell centred
-        # on a wall has no mass flux at its centre.
-        if kinds["left"] == "wall":
-            hs[0], ms[0] = hs[1 + parity], -ms[1 + parity]
-            if parity == 1:
-                ms[1] = 0.0
-        if kinds["right"] == "wall":
-            hs[n + 1], ms[n + 1] = hs[n - parity], -ms[n - parity]
-            if parity == 1:
-                ms[n] = 0.0
-        return _Stage(state, n, kinds, coef, h, m, dh, dm, ch, cm, beta, hs, ms)
+        quadratic = ch is not None
+        zeros = np.zeros(n + 2)
+        rest = state.rest
+        beta, hs, ms = self._k.predict(
+            hp, mp, dh, dm, ch if quadratic else zeros, cm if quadratic else zeros, quadratic,
+            self._no_rest if rest is None else rest, rest is not None, parity,
+            self._coef_array[parity], self._iopt, self._fopt, dt)
+        kinds = {"left": self.problem.left, "right": self.problem.right}
+        return _Stage(state, n, kinds, self._coef[parity], hp[1:-1], mp[1:-1], dh, dm, ch, cm, beta,
+                      hs, ms)
 
     def _new_contents(self, stage, a, b):
         """NT averages (42) of the new cells between padded cells a and b = a + 1."""
-        hc = 0.5 * (stage.h[a] + stage.h[b]) + 0.125 * (stage.dh[a] - stage.dh[b])
-        mc = 0.5 * (stage.m[a] + stage.m[b]) + 0.125 * (stage.dm[a] - stage.dm[b])
-        return hc, mc
+        return self._k.new_contents(stage.h, stage.m, stage.dh, stage.dm, int(a[0]), len(a))
 
     def _correct(self, stage, dt):
         """Corrector (42), (43), (45) of one substep from the predicted `stage`."""
-        dx, lam = self.dx, dt / self.dx
-        state, n, kinds = stage.state, stage.n, stage.kinds
+        state, n = stage.state, stage.n
         parity = state.parity
-        cc, cr, cl = stage.coef["centre"], stage.coef["right"], stage.coef["left"]
-        h, dh, dm, beta = stage.h, stage.dh, stage.dm, stage.beta
-        hs, ms = stage.hs, stage.ms
-        us = velocity(hs, ms, self.h_dry)
-        pressure = 0.5 * hs * hs
-        convective = ms * us
-
-        # New cells between a and b = a + 1.
         a = np.arange(0, n + 1) if parity == 0 else np.arange(1, n)
-        b = a + 1
-        if self.switching:
-            ba, bb = self._corrector_beta(cc, us, hs, a, b)
-        else:
-            ba, bb = beta[a], beta[b]
-        content, m_content = self._new_contents(stage, a, b)
-        fh, convective = _drain(content, ms, convective, lam, a[0])
-        ms = fh
-        fm_a = convective[a] + ba * pressure[a]
-        fm_b = convective[b] + bb * pressure[b]
-        h_new = content - lam * (fh[b] - fh[a])
-        # Quarter points (45): predicted centre value plus the reconstruction's
-        # increment from x_j to x_j +- dx/4 (c (1/16 - 0) for a quadratic).
-        qh_a, qh_b = 0.25 * dh[a], -0.25 * dh[b]
-        qm_a, qm_b = 0.25 * dm[a], -0.25 * dm[b]
-        if stage.ch is not None:
-            qh_a, qh_b = qh_a + stage.ch[a] / 16.0, qh_b + stage.ch[b] / 16.0
-            qm_a, qm_b = qm_a + stage.cm[a] / 16.0, qm_b + stage.cm[b] / 16.0
-        hq1 = np.maximum(hs[a] + qh_a, 0.0)
-        hq2 = np.maximum(hs[b] + qh_b, 0.0)
-        q1, q2 = cr.take(a), cl.take(b)
-        m_new = (m_content - lam * (fm_b - fm_a)
-                 + 0.5 * dt * (hq1 * q1.drive + hq2 * q2.drive))
-        if cc.resist is not None:
-            mq1 = ms[a] + qm_a
-            mq2 = ms[b] + qm_b
-            limit = 0.5 * dt * (hq1 * resistance(q1, velocity(hq1, mq1, self.h_dry))
-                                + hq2 * resistance(q2, velocity(hq2, mq2, self.h_dry)))
-            m_new = threshold_friction(m_new, limit)
-        # Near a dry front the momentum average is not tied to the tiny mass left:
-        # bound the new velocity by the parents' largest wave speed.
-        speed = np.abs(us) + np.sqrt(np.maximum(beta, cc.beta_pass) * hs)
-        u_bound = np.maximum(speed[a], speed[b])
-        m_new = np.clip(m_new, -u_bound * h_new, u_bound * h_new)
-        new_parity = 1 - parity
-        if new_parity == 1:
-            if kinds["left"] == "wall":
-                m_new[0] = 0.0
-            if kinds["right"] == "wall":
-                m_new[-1] = 0.0
-
-        # Mass through the boundaries (see docs/numerics.md): exact over a pair of steps.
-        first, last = 1, n
-        if parity == 0:
-            left = dx * (-(0.5 * h[first] - 0.125 * dh[first]) + lam * ms[first])
-            right = dx * (-(0.5 * h[last] + 0.125 * dh[last]) - lam * ms[last])
-        else:
-            left = dx * (0.5 * h[first] + 0.125 * dh[first] + lam * ms[first])
-            right = dx * (0.5 * h[last] - 0.125 * dh[last] - lam * ms[last])
-
-        rest = resting_slopes(h, dh, ms, m_new, a, b)
-        if self.options.get("vacuum", "tracked") == "cut-off":
-            # Staggered cells straddling a boundary keep their content, so the
-            # boundary budget stays exact.
-            lo, hi = (0, len(h_new)) if new_parity == 0 else (1, len(h_new) - 1)
-            before = h_new.copy()
-            h_new, m_new = self._cutoff(h_new, m_new, lo, hi)
-            rest[h_new != before] = np.nan
-        if np.isnan(rest).all():
-            rest = None
-        new = NocState(h_new, m_new, new_parity, state.inflow_left + left, state.inflow_right + right,
-                       rest)
-        return self._finish(stage, dt, new, _Fluxes(fh, hs, stage.ms))
+        content, m_content = self._new_contents(stage, a, a + 1)
+        quadratic = stage.ch is not None
+        zeros = np.zeros(n + 2)
+        h_new, m_new, fh, rest, any_rest, left, right = self._k.correct(
+            stage.h, stage.dh, stage.dm, stage.ch if quadratic else zeros,
+            stage.cm if quadratic else zeros, quadratic, stage.beta, stage.hs, stage.ms,
+            np.ascontiguousarray(content), np.ascontiguousarray(m_content), parity,
+            self._coef_array[parity], self._iopt, self._fopt, dt)
+        new = NocState(h_new, m_new, 1 - parity, state.inflow_left + left, state.inflow_right + right,
+                       rest if any_rest else None)
+        return self._finish(stage, dt, new, _Fluxes(fh, stage.hs, stage.ms))
 
     def _finish(self, stage, dt, new, fluxes):
         """Hook after the corrector (front tracking patches the margin cells here)."""
         return new
 
-    def _predictor_beta(self, cc, dh, dm, u, m):
-        # sign(du/dx) in a cell: h u' = m' - u h'.  Differences at rounding level
-        # count as du/dx = 0, so the choice of K does not hang on the last bit.
-        du = dm - u * dh
-        du = np.where(np.abs(du) <= _ROUNDING * (np.abs(dm) + np.abs(u * dh)), 0.0, du)
-        rest = cc.beta_act if self.options["k_rest"] == "active" else cc.beta_pass
-        beta = np.where(du > 0.0, cc.beta_act, np.where(du < 0.0, cc.beta_pass, rest))
-        return np.where(m == 0.0, rest, beta)
-
-    def _corrector_beta(self, cc, us, hs, a, b):
-        """One K per new cell from sign(u_b - u_a) (SPEC 6.4), used for both its fluxes."""
-        du = us[b] - us[a]
-        du = np.where(np.abs(du) <= _ROUNDING * (np.abs(us[a]) + np.abs(us[b])), 0.0, du)
-        rest = self.options["k_rest"] == "active"
-        active = np.where(du > 0.0, True, np.where(du < 0.0, False, rest))
-        ba = np.where(active, cc.beta_act[a], cc.beta_pass[a])
-        bb = np.where(active, cc.beta_act[b], cc.beta_pass[b])
-        return ba, bb
-
     def _cutoff(self, h, m, lo, hi):
         """Empty cells with 0 < h < h_min into their deeper neighbour (mass and momentum kept)."""
-        hs, ms = h[lo:hi], m[lo:hi]
-        small = np.flatnonzero((hs < self.h_min) & (hs != 0.0))
-        if small.size == 0:
-            return h, m
-        n = len(hs)
-        left = np.where(small > 0, small - 1, small + 1)
-        right = np.where(small < n - 1, small + 1, small - 1)
-        target = np.where(hs[left] >= hs[right], left, right)
-        amount_h, amount_m = hs[small].copy(), ms[small].copy()
-        hs[small] = 0.0
-        ms[small] = 0.0
-        np.add.at(hs, target, amount_h)
-        np.add.at(ms, target, amount_m)
+        self._k.cutoff(h, m, lo, hi, self.h_min)
         return h, m
+
+
+#: The compiled substep; `Noc.step` takes both substeps in one call unless it is patched.
+_FUSED_SUBSTEP = Noc._substep

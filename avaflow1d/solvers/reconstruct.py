@@ -4,6 +4,8 @@ Every slope function takes an array of cell averages ``w`` (length L, ghost
 cells included) and returns the slopes of cells 1 .. L-2 (length L-2).  The
 piecewise-linear reconstruction in cell j is ``w_j + (x - x_j) w'_j / dx``; the
 quadratic central WENO (`weno3`) adds a centred curvature term (`Reconstruction`).
+The arithmetic is the compiled `avaflow1d.solvers.kernels.reconstruct`, the one the
+NT step uses; these functions are its numpy-level entry points.
 """
 
 from __future__ import annotations
@@ -12,55 +14,43 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["SLOPES", "RECONSTRUCTIONS", "Reconstruction", "minmod2", "minmod3", "weno2", "weno3",
+__all__ = ["SLOPES", "RECONSTRUCTIONS", "Reconstruction", "weno2", "weno3",
            "weno3_coefficients", "one_sided_quadratic", "half_contents", "point_value"]
 
 
-def minmod2(a, b):
-    """minmod(a, b): the smaller in magnitude if of one sign, else 0."""
-    return np.where(a * b > 0.0, np.where(np.abs(a) < np.abs(b), a, b), 0.0)
+def _kernel_reconstruct(w, name):
+    """Slopes and curvatures of the padded averages w from the compiled kernel."""
+    from . import kernels   # numba loads on first use, not at import
 
-
-def minmod3(a, b, c):
-    return minmod2(a, minmod2(b, c))
-
-
-def _differences(w):
-    d = np.diff(w)
-    return d[:-1], d[1:]
+    w = np.ascontiguousarray(w, dtype=float)
+    d, c = np.empty(len(w) - 2), np.empty(len(w) - 2)
+    kernels.reconstruct(w, kernels.RECON[name], WENO_EPS, d, c)
+    return d, c
 
 
 def central(w):
     """Unlimited central slope (w_{j+1} - w_{j-1}) / 2."""
-    a, b = _differences(w)
-    return 0.5 * (a + b)
+    return _kernel_reconstruct(w, "central")[0]
 
 
 def minmod(w):
-    a, b = _differences(w)
-    return minmod2(a, b)
+    """minmod(a, b) of the one-sided differences: the smaller if of one sign, else 0."""
+    return _kernel_reconstruct(w, "minmod")[0]
 
 
 def mc(w):
     """Monotonised central: minmod(2a, (a + b)/2, 2b)."""
-    a, b = _differences(w)
-    return minmod3(2.0 * a, 0.5 * (a + b), 2.0 * b)
+    return _kernel_reconstruct(w, "mc")[0]
 
 
 def vanleer(w):
     """van Leer's harmonic limiter 2ab/(a + b) for ab > 0."""
-    a, b = _differences(w)
-    ab = a * b
-    with np.errstate(divide="ignore", invalid="ignore"):
-        s = np.where(ab > 0.0, 2.0 * ab / np.where(ab > 0.0, a + b, 1.0), 0.0)
-    return s
+    return _kernel_reconstruct(w, "vanleer")[0]
 
 
 def superbee(w):
-    a, b = _differences(w)
-    s1 = minmod2(2.0 * a, b)
-    s2 = minmod2(a, 2.0 * b)
-    return np.where(np.abs(s1) > np.abs(s2), s1, s2)
+    """Roe's superbee: the larger of minmod(2a, b) and minmod(a, 2b)."""
+    return _kernel_reconstruct(w, "superbee")[0]
 
 
 #: Slope functions by reconstruction name.
@@ -90,34 +80,22 @@ def weno2(w):
 
     Linear weights C_L = C_R = 1/2, smoothness indicators IS = (difference)^2.
     """
-    a, b = _differences(w)
-    eps = WENO_EPS
-    al = 0.5 / (eps + a * a) ** 2
-    ar = 0.5 / (eps + b * b) ** 2
-    return (al * a + ar * b) / (al + ar)
+    return _kernel_reconstruct(w, "weno2")[0]
 
 
 def weno3_coefficients(w):
     """Slope B and curvature C of the central WENO quadratic R_j of SPEC 4.1.
 
-    R_j(y) = w_j - C/12 + B y/dx + C (y/dx)^2 keeps the cell average w_j.
+    R_j(y) = w_j - C/12 + B y/dx + C (y/dx)^2 keeps the cell average w_j.  The
+    weights are C_L = C_R = 1/4, C_C = 1/2 with the smoothness indicators
+    a^2, b^2 and 13/3 (b - a)^2 + (a + b)^2/4 (a, b the one-sided differences).
 
     Returns
     -------
     slope, curvature : ndarray
         Both of length ``len(w) - 2``.
     """
-    a, b = _differences(w)
-    second = b - a
-    eps = WENO_EPS
-    il, ir = a * a, b * b
-    ic = (13.0 / 3.0) * second * second + 0.25 * (a + b) ** 2
-    al = 0.25 / (eps + il) ** 2
-    ar = 0.25 / (eps + ir) ** 2
-    ac = 0.5 / (eps + ic) ** 2
-    total = al + ar + ac
-    slope = (al * a + ar * b + ac * 0.5 * (a + b)) / total
-    return slope, ac / total * second
+    return _kernel_reconstruct(w, "weno3")
 
 
 def central3_coefficients(w):
@@ -126,8 +104,7 @@ def central3_coefficients(w):
     The unlimited counterpart of `weno3` (its central polynomial alone): point
     values third-order accurate in smooth flow, no control of oscillations.
     """
-    a, b = _differences(w)
-    return 0.5 * (a + b), b - a
+    return _kernel_reconstruct(w, "central3")
 
 
 def weno3(w):
