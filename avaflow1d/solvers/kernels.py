@@ -48,19 +48,19 @@ FIELDS = 7
 _FREE, _OUTFLOW, _INFLOW, _WALL = 0, 1, 2, 3
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy")
 def _velocity(h, m, h_dry):
     return m / h if h > h_dry else 0.0
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy")
 def _minmod2(a, b):
     if a * b > 0.0:
         return a if abs(a) < abs(b) else b
     return 0.0
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy")
 def _friction(m, limit):
     """Coulomb friction as a threshold: never reverses m (SPEC section 1)."""
     r = abs(m) - limit
