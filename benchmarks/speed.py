@@ -4,7 +4,7 @@
 
 1. Interior NOC step against a C implementation of the same step
    (``c_reference/nt_step.c``, compiled here with the system compiler): time per
-   cell update at N = 4096 and 16384.
+   cell update at N = 4096, 16384 and 65536.
 2. Fixed per-step overhead at N <= 400 (intercept of time per step against N) for
    every registered backend.
 3. Whole processes, timed as alternating pairs (medians):
@@ -13,6 +13,10 @@
    against ``python -c pass``.
 4. Cost against N at fixed CFL (slope on log-log, expected 2) and peak RSS at
    N = 1e5 and 1e6 cells.
+
+In-process figures are CPU times (``time.process_time``): another process on the
+two cores then slows them far less than it slows wall-clock times.  Whole
+processes are wall-clock times, run as alternating pairs.
 """
 
 from __future__ import annotations
@@ -125,11 +129,11 @@ def paired(cmd_a, cmd_b, pairs=9, env=None):
     return statistics.median(a), statistics.median(b)
 
 
-def scaling(sizes=(400, 800, 1600, 3200, 6400)):
+def scaling(sizes=(1000, 2000, 4000, 8000)):
     """CPU time of the whole run of the cap to t = 8 at fixed CFL against N; slope on log-log.
 
     Steps grow as N and each costs a fixed part plus a part per cell, so the
-    slope tends to 2 once the per-cell part dominates (N of a few hundred).
+    slope tends to 2 once the per-cell part dominates (N of a thousand and more).
     """
     import avaflow1d
     from avaflow1d.scene import load_scene
@@ -159,6 +163,59 @@ def peak_rss(cells):
     return float(out.stdout.strip())
 
 
+def suite(quick=False, say=print):
+    """Run every measurement; report lines through `say` and return the figures.
+
+    Returns
+    -------
+    dict
+        ``interior``: rows (N, s per cell update of noc, of C); ``overhead``:
+        solver -> (s per step, s per cell per step); ``processes``: (run, bare
+        imports, --help, python -c pass) medians in s; ``scaling``: (sizes, CPU
+        times, slope); ``rss``: rows (cells, MiB).
+    """
+    from avaflow1d.solvers import solvers
+
+    out = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        reference = build_reference(tmp)
+        sizes = (1024,) if quick else (4096, 16384, 65536)
+        say("1. interior NOC step against the C reference (CPU time per cell update)")
+        out["interior"] = interior_against_c(reference, sizes)
+        for n, t_py, t_c in out["interior"]:
+            say(f"   N = {n:6d}: noc {t_py * 1e9:8.2f} ns, C {t_c * 1e9:8.2f} ns, ratio {t_py / t_c:6.2f}"
+                " (target <= 3)")
+    say("2. fixed per-step overhead (intercept of CPU time per step against N <= 400)")
+    out["overhead"] = {}
+    for solver, (a, b, times) in step_overhead(list(solvers), (50, 100) if quick else (50, 100, 200, 400)).items():
+        out["overhead"][solver] = (a, b)
+        say(f"   {solver:10s}: {a * 1e6:8.1f} us per step + {b * 1e9:6.1f} ns per cell"
+            + ("  (target for noc-ft: <= 20 us)" if solver == "noc-ft" else ""))
+    exe = [sys.executable, "-m", "avaflow1d"]
+    with tempfile.TemporaryDirectory() as tmp:
+        path = os.path.join(tmp, "cap.nc")
+        run = exe + ["run", os.path.join(ROOT, "configs", "parabolic_cap.toml"), "-q", "-o", path]
+        subprocess.run(run, check=True, stdout=subprocess.DEVNULL)  # warm caches
+        bare = [sys.executable, "-c", "import numpy, xarray, netCDF4, pint"]
+        pairs = 3 if quick else 15
+        t_run, t_bare = paired(run, bare, pairs)
+        say("3. whole processes (wall-clock medians of alternating pairs)")
+        say(f"   avaflow1d run parabolic_cap.toml {t_run:6.3f} s, bare imports {t_bare:6.3f} s, "
+            f"difference {t_run - t_bare:6.3f} s (target <= 0.6 s)")
+        t_help, t_pass = paired(exe + ["--help"], [sys.executable, "-c", "pass"], pairs)
+        say(f"   avaflow1d --help {t_help:6.3f} s, python -c pass {t_pass:6.3f} s, "
+            f"difference {t_help - t_pass:6.3f} s (target <= 0.2 s)")
+        out["processes"] = (t_run, t_bare, t_help, t_pass)
+    sizes, times, slope = scaling((200, 400) if quick else (1000, 2000, 4000, 8000))
+    out["scaling"] = (sizes, times, slope)
+    say("4. cost against N at fixed CFL (cap to t = 8, CPU time of the whole run)")
+    say("   " + ", ".join(f"N={n}: {t:.3f} s" for n, t in zip(sizes, times)) + f"; slope {slope:.2f} (target 2.0 +- 0.15)")
+    cells = (10_000, 100_000) if quick else (100_000, 1_000_000)
+    out["rss"] = [(n, peak_rss(n)) for n in cells]
+    say("   peak RSS: " + ", ".join(f"{n} cells {r:.0f} MiB" for n, r in out["rss"]))
+    return out
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--quick", action="store_true", help="small sizes, few repetitions (a smoke test)")
@@ -170,39 +227,7 @@ def main(argv=None):
         print(text, flush=True)
         lines.append(text)
 
-    from avaflow1d.solvers import solvers
-
-    with tempfile.TemporaryDirectory() as tmp:
-        reference = build_reference(tmp)
-        sizes = (1024,) if args.quick else (4096, 16384, 65536)
-        say("1. interior NOC step against the C reference (s per cell update)")
-        for n, t_py, t_c in interior_against_c(reference, sizes):
-            say(f"   N = {n:6d}: noc {t_py * 1e9:8.2f} ns, C {t_c * 1e9:8.2f} ns, ratio {t_py / t_c:6.2f}"
-                " (target <= 3)")
-    say("2. fixed per-step overhead (intercept of time per step against N <= 400)")
-    for solver, (a, b, times) in step_overhead(list(solvers), (50, 100) if args.quick else (50, 100, 200, 400)).items():
-        say(f"   {solver:10s}: {a * 1e6:8.1f} us per step + {b * 1e9:6.1f} ns per cell"
-            + ("  (target for noc-ft: <= 20 us)" if solver == "noc-ft" else ""))
-    exe = [sys.executable, "-m", "avaflow1d"]
-    with tempfile.TemporaryDirectory() as tmp:
-        out = os.path.join(tmp, "cap.nc")
-        run = exe + ["run", os.path.join(ROOT, "configs", "parabolic_cap.toml"), "-q", "-o", out]
-        subprocess.run(run, check=True, stdout=subprocess.DEVNULL)  # warm caches
-        bare = [sys.executable, "-c", "import numpy, xarray, netCDF4, pint"]
-        pairs = 3 if args.quick else 9
-        t_run, t_bare = paired(run, bare, pairs)
-        say("3. whole processes (medians of alternating pairs)")
-        say(f"   avaflow1d run parabolic_cap.toml {t_run:6.3f} s, bare imports {t_bare:6.3f} s, "
-            f"difference {t_run - t_bare:6.3f} s (target <= 0.6 s)")
-        t_help, t_pass = paired(exe + ["--help"], [sys.executable, "-c", "pass"], pairs)
-        say(f"   avaflow1d --help {t_help:6.3f} s, python -c pass {t_pass:6.3f} s, "
-            f"difference {t_help - t_pass:6.3f} s (target <= 0.2 s)")
-    sizes, times, slope = scaling((200, 400) if args.quick else (400, 800, 1600, 3200, 6400))
-    say("4. cost against N at fixed CFL (cap to t = 8)")
-    say("   " + ", ".join(f"N={n}: {t:.3f} s" for n, t in zip(sizes, times)) + f"; slope {slope:.2f} (target 2.0 +- 0.15)")
-    cells = (10_000, 100_000) if args.quick else (100_000, 1_000_000)
-    rss = [peak_rss(n) for n in cells]
-    say(f"   peak RSS: {cells[0]} cells {rss[0]:.0f} MiB, {cells[1]} cells {rss[1]:.0f} MiB")
+    suite(args.quick, say)
     if args.output:
         os.makedirs(os.path.dirname(os.path.abspath(args.output)), exist_ok=True)
         with open(args.output, "w", encoding="utf-8") as fh:

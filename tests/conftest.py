@@ -13,6 +13,27 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 CONFIGS = ROOT / "configs"
 
 
+def pytest_configure(config):
+    """Compile the NT kernels once, before pytest-xdist starts its workers.
+
+    numba caches compiled code on disk; without this every worker would compile
+    the same kernels at the same time (about 30 s each on a fresh machine).
+    """
+    if hasattr(config, "workerinput"):   # an xdist worker: the controller has done it
+        return
+    import tomllib
+
+    import avaflow1d
+    from avaflow1d.scene import load_scene_dict
+
+    doc = tomllib.loads((CONFIGS / "parabolic_cap.toml").read_text(encoding="utf-8"))
+    doc["domain"]["cells"] = 40
+    doc["output"] = {"times": [0.0, 0.1]}
+    for solver in ("noc", "noc-ft"):
+        doc["solver"] = {"name": solver, "cfl": 0.3}
+        avaflow1d.run(load_scene_dict(doc))
+
+
 def toml_value(v):
     if isinstance(v, bool):
         return "true" if v else "false"
