@@ -23,21 +23,31 @@ class _Parser(argparse.ArgumentParser):
         self.exit(EXIT_BAD_INPUT, f"avaflow1d: error: {message}\n")
 
 
-def _parser():
+def _parser(argv=None):
+    """The argument parser; given `argv` naming a command, with that command only.
+
+    Registering every command costs ~10-15 ms of a short run's start-up (their
+    modules and some fifty arguments), and a command's parsing and help do not
+    depend on its siblings.  Anything else (no command, an option, a typo) gets
+    every command, for the top-level help and error messages.
+    """
     from ._version import __version__
     from .commands import COMMANDS
 
     p = _Parser(prog="avaflow1d", description="One-dimensional Savage-Hutter avalanche simulations.")
     p.add_argument("--version", action="version", version=f"avaflow1d {__version__}")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
-    for name in COMMANDS:
+    names = [argv[0]] if argv and argv[0] in COMMANDS else COMMANDS
+    for name in names:
         importlib.import_module(f".commands.{name}", __package__).register(sub)
     return p
 
 
 def main(argv=None):
     """Entry point; returns the exit status."""
-    parser = _parser()
+    if argv is None:
+        argv = sys.argv[1:]
+    parser = _parser(argv)
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):
         parser.print_help()

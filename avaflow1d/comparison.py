@@ -116,8 +116,9 @@ def shock_position(x, h, sharpness=0.3, window=3):
 
 def _open(run):
     """A run's Dataset, loaded, from a Dataset or a path; and a label for it."""
-    import xarray as xr
+    from .output.lazydask import import_xarray
 
+    xr = import_xarray()
     if isinstance(run, xr.Dataset):
         return run, run.attrs.get("title", "dataset")
     with xr.open_dataset(os.fspath(run), engine="netcdf4") as ds:
@@ -158,9 +159,10 @@ def exact_dataset(ds):
     ValueError
         If the scene has no exact solution.
     """
-    import xarray as xr
-
     from .exact import SimilarityCap, exact_solution
+    from .output.lazydask import import_xarray
+
+    xr = import_xarray()
 
     solution = exact_solution(_scene(ds))
     if solution is None:
@@ -238,10 +240,11 @@ def compare(a, b=None, tolerance=None, exact=False):
         If the runs share no output time, mix physical and dimensionless
         units, or the scene has no exact solution.
     """
-    import xarray as xr
-
-    from .output.attrs import CONVENTIONS, DIFF_VARIABLES, REFERENCES, attributes
     from ._version import __version__
+    from .output.attrs import CONVENTIONS, DIFF_VARIABLES, REFERENCES, attributes
+    from .output.lazydask import import_xarray
+
+    xr = import_xarray()
 
     da, label_a = _open(a)
     if exact:

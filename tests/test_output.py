@@ -106,12 +106,13 @@ def test_writing_is_atomic(cap_ds, tmp_path, monkeypatch):
     target = tmp_path / "out.nc"
     target.write_bytes(b"old")
 
-    def broken(self, path, *args, **kwargs):
+    def broken(ds, path):
         with open(path, "wb") as fh:
             fh.write(b"half")
         raise OSError("disk full")
 
-    monkeypatch.setattr(xr.Dataset, "to_netcdf", broken)
+    # The writer write_netcdf hands the temporary path to.
+    monkeypatch.setattr("avaflow1d.output.io.to_netcdf4", broken)
     with pytest.raises(OSError, match="disk full"):
         write_netcdf(cap_ds, target)
     assert target.read_bytes() == b"old"

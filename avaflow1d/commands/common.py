@@ -13,9 +13,10 @@ def read_dataset(path):
     SceneError
         With the message ``cannot read PATH: ...``.
     """
-    import xarray as xr
-
     from ..errors import SceneError
+    from ..output.lazydask import import_xarray
+
+    xr = import_xarray()
 
     try:
         with xr.open_dataset(path, engine="netcdf4") as ds:

@@ -1,9 +1,18 @@
 """Exact solutions: the travelling shock and the parabolic similarity cap."""
 
 from .cap import SimilarityCap
-from .shock import TravellingShock
 
 __all__ = ["SimilarityCap", "TravellingShock", "exact_solution"]
+
+
+def __getattr__(name):
+    # The shock loads on first use: every run imports this package (a release's
+    # cap profile lives in .cap), few need the shock.
+    if name == "TravellingShock":
+        from .shock import TravellingShock
+
+        return TravellingShock
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def exact_solution(scene):
@@ -28,6 +37,8 @@ def exact_solution(scene):
         return SimilarityCap.from_release(accel, beta, rel.centre, rel.half_length, rel.height,
                                           rel.velocity, rel.spread_rate)
     if rel.kind == "riemann":
+        from .shock import TravellingShock
+
         if abs(accel) > 1e-12 * scene.gravity or rel.left_h <= 0 or rel.right_h <= 0:
             return None
         shock = TravellingShock(beta, rel.left_h, rel.left_u, rel.right_h, rel.right_u, rel.position)

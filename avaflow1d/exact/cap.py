@@ -83,8 +83,6 @@ class SimilarityCap:
 
     def half_length(self, t):
         """g(t), by solving (29) with Brent's method."""
-        from scipy.optimize import brentq
-
         t = np.asarray(t, dtype=float)
         out = np.empty(t.shape)
         for i, ti in np.ndenumerate(t):
@@ -96,6 +94,10 @@ class SimilarityCap:
             if tau == 0.0:
                 out[i] = g0
                 continue
+            # Imported only here: scipy.optimize costs ~0.4 s of start-up, and the
+            # cases above (every release at t = 0) need no root.
+            from scipy.optimize import brentq
+
             # g' <= sqrt(a), so g <= g0 + sqrt(a) tau brackets the root.
             hi = g0 + math.sqrt(self.a) * tau + 1e-12
             out[i] = brentq(lambda g: self._expanding_time(g) - tau, g0, hi, xtol=1e-14, rtol=1e-15)

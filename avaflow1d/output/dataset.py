@@ -3,29 +3,53 @@
 from __future__ import annotations
 
 import datetime as _dt
+import functools
 import json
 import math
+import sys
 
 import numpy as np
 
 from .._version import __version__
-from .attrs import CONVENTIONS, REFERENCES, VARIABLES, attributes, units_for
+from .attrs import CONVENTIONS, REFERENCES, attributes, units_for
 
 __all__ = ["build_dataset", "software_versions"]
 
 
 def software_versions():
     """'name version' of the package and its numerical dependencies."""
+    return _software_versions()
+
+
+@functools.cache
+def _software_versions():
+    # Cached: the versions cannot change within a process, and reading package
+    # metadata costs ~10 ms a run (a sweep builds one Dataset per member).
+    out = [f"avaflow1d {__version__}"]
+    for n in ("numpy", "xarray", "netCDF4", "pint", "scipy", "numba"):
+        version = _version(n)
+        if version is not None:
+            out.append(f"{n} {version}")
+    return ", ".join(out)
+
+
+def _version(name):
+    """The installed version of distribution `name`, or None if it is not installed.
+
+    A package already imported answers with its ``__version__``, which for these
+    packages is the version their metadata records (tests/test_startup.py checks
+    that); only the others have their metadata read, since parsing it is the cost.
+    """
+    module = sys.modules.get(name)
+    version = getattr(module, "__version__", None)
+    if isinstance(version, str) and version:
+        return version
     import importlib.metadata as md
 
-    names = ["numpy", "xarray", "netCDF4", "pint", "scipy"]
-    out = [f"avaflow1d {__version__}"]
-    for n in names:
-        try:
-            out.append(f"{n} {md.version(n)}")
-        except md.PackageNotFoundError:
-            pass
-    return ", ".join(out)
+    try:
+        return md.version(name)
+    except md.PackageNotFoundError:
+        return None
 
 
 def _json(value):
@@ -53,7 +77,9 @@ def build_dataset(scene, backend, record):
     -------
     xarray.Dataset
     """
-    import xarray as xr
+    from .lazydask import import_xarray
+
+    xr = import_xarray()
 
     problem = backend.problem
     physical = scene.physical
