@@ -185,10 +185,45 @@ def test_margin_at_rest():
     assert np.all(ds.u_front.values == 0.0) and np.all(ds.u_tail.values == 0.0)
     np.testing.assert_allclose(ds.x_front.values, 7.2, rtol=1e-15)
     np.testing.assert_allclose(ds.x_tail.values, 0.8, rtol=1e-15)
-    # Re-averaging the wedge (51) on the staggered grid moves a little mass inside the
-    # margin cells even at rest (measured 1.4e-5, h <= 0.1): m stays 0, the margins stay.
-    np.testing.assert_allclose(ds.h.values[-1], ds.h.values[0], atol=5e-5)
+    # A resting margin is split back into what it was made of (docs/rest.md).
+    np.testing.assert_allclose(ds.h.values[-1], ds.h.values[0], rtol=0, atol=1e-12 * float(ds.h.max()))
     assert np.all(ds.m.values == 0.0)
+
+
+def test_irregular_deposit_with_its_margins_inside_cells_does_not_creep():
+    """A deposit held by friction whose profile is not smooth (kinks, a dip, margins
+    inside cells): the wedge (51), the fitted profile and the one-sided slopes are
+    not the split it was made of, so without the resting split at the margins it
+    spread by 5 % (relative L1) in 50 time units with m = 0 everywhere."""
+    x = [4.03, 5.0, 6.0, 8.0, 9.0, 10.11]
+    h = [0.0, 0.05, 0.02, 0.08, 0.03, 0.0]
+    for zeta in (0.0, 15.0):
+        scene, ds = run_ft(release={"kind": "table", "points": {"x": x, "h": h}},
+                           topography__inclination=zeta, domain__x_max=16.0, domain__cells=50,
+                           solver__reconstruction="minmod", output__times=[0.0, 10.0, 50.0, 200.0])
+        assert_sound(ds)
+        assert np.all(ds.m.values == 0.0)
+        assert np.all(ds.x_front.values == 10.11) and np.all(ds.x_tail.values == 4.03)
+        change = np.abs(ds.h.values - ds.h.values[0]).sum(axis=1) / ds.h.values[0].sum()
+        assert change.max() < 1e-14, change
+
+
+@pytest.mark.parametrize("fraction, holds", [(0.95, True), (1.05, False)])
+def test_friction_threshold_decides_whether_a_margin_rests(fraction, holds):
+    """A resting margin stays only while friction holds its cells: a pile 5 % below the
+    height friction can hold at its steep margins stays exactly; 5 % above, its
+    front starts to move."""
+    from test_hard_cases import PILE, stable_height
+
+    height = stable_height(20.0, 30.0, 30.0, 4.0, margin=fraction)
+    doc = scene_doc(PILE, solver__name="noc-ft", release__height=height, output__times=[0.0, 0.5, 2.0])
+    ds = avaflow1d.run(load_scene_dict(doc))
+    assert_sound(ds)
+    if holds:
+        assert np.all(ds.m.values == 0.0) and np.all(ds.x_front.values == 14.0)
+        np.testing.assert_allclose(ds.h.values[-1], ds.h.values[0], rtol=0, atol=1e-12 * height)
+    else:
+        assert float(ds.u_front[1]) > 0.0 and float(ds.x_front[-1]) > float(ds.x_front[1]) > 14.0
 
 
 def test_front_and_tail_in_adjacent_cells():

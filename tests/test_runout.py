@@ -49,10 +49,9 @@ def test_front_stops_and_a_shock_travels_upslope(runout):
 
 
 def test_noc_holds_the_deposit_where_friction_can(runout):
-    """Wherever zeta <= delta: u = 0 exactly and h unchanged to 1e-12 from t = 30 to 60."""
+    """Wherever zeta <= delta: u = 0 exactly and h unchanged to 1e-12 from t = 30 to 60
+    (noc and noc-ft; noc-ft's resting margins are split like resting cells, docs/rest.md)."""
     solver, ds = runout
-    if solver != "noc":
-        pytest.skip("noc-ft's resting margins creep: test_noc_ft_deposit_does_not_creep (xfail)")
     rest = ds.zeta.values <= 30.0 + 1e-12
     late = ds.sel(time=[30.0, 45.0, 60.0])
     assert np.all(late.u.values[:, rest] == 0.0)
@@ -68,9 +67,37 @@ def test_noc_ft_deposit_is_exactly_at_rest(runout):
     assert np.all(np.abs(ds.u.sel(time=[24.0, 30.0, 45.0, 60.0]).values) <= 1e-10)
 
 
-@pytest.mark.xfail(strict=True, reason="issue 5 target not reached: the tracked margins of a "
-                   "resting deposit creep, relative L1 change of h 1.3e-4 from t = 30 to 60")
-def test_noc_ft_deposit_does_not_creep():
-    ds = run("noc-ft")
-    a, b = ds.h.sel(time=30.0).values, ds.h.sel(time=60.0).values
-    assert np.abs(b - a).sum() / np.abs(a).sum() < 1e-6
+#: Outputs every 3 time units to t = 240 for the long rest test.
+LONG = [3.0 * k for k in range(81)]
+
+
+def stopping_time(ds, tol=1e-10):
+    """First output time from which max |u| <= tol at every later output.
+
+    With outputs every 3 time units this is the stopping time rounded up to the
+    output grid: the deposit stopped somewhere in the 3 units before it.
+    """
+    moving = np.flatnonzero(np.abs(ds.u.values).max(axis=1) > tol)
+    assert moving.size and moving[-1] + 1 < ds.sizes["time"], "the deposit never stopped"
+    return float(ds.time.values[moving[-1] + 1])
+
+
+@pytest.mark.parametrize("cells", [180, 360])
+def test_noc_ft_deposit_does_not_creep(cells):
+    """Issue 5: once stopped, |u| <= 1e-10 everywhere and h changes by less than 1e-6
+    (relative L1) until 10 times the stopping time."""
+    ds = avaflow1d.run(CONFIGS / "runout.toml", solver="noc-ft",
+                       overrides=[f"domain.cells={cells}", f"output.times={LONG}"])
+    t_stop = stopping_time(ds)
+    assert 0.0 < t_stop and 10.0 * t_stop <= LONG[-1], t_stop      # the run covers 10 t_stop
+    span = ds.sel(time=[t for t in LONG if t_stop <= t <= 10.0 * t_stop])
+    assert np.all(np.abs(span.u.values) <= 1e-10)
+    h_stop = ds.h.sel(time=t_stop).values
+    creep = np.abs(span.h.values - h_stop).sum(axis=1) / np.abs(h_stop).sum()
+    assert creep.max() < 1e-6, creep.max()                 # at every output, 10 t_stop included
+    assert float(span.time[-1]) == 10.0 * t_stop
+    budget = ds.mass - ds.mass[0]
+    assert np.all(np.abs(budget.values) <= 1e-12 * float(ds.mass[0]))
+    assert float(ds.h.min()) >= 0.0
+    # The margins of the deposit stay where they stopped.
+    assert np.ptp(span.x_front.values) == 0.0 and np.ptp(span.x_tail.values) == 0.0

@@ -40,8 +40,6 @@ _ON_FACE = 1e-12
 #: between them: each margin's velocity fit and one-sided slope has inner cells of its
 #: own); a shorter avalanche is advanced as a similarity cap (`NocFt._short_step`).
 _MIN_CELLS = 3
-#: Cells next to each new margin cell that keep the tracking update's contents.
-_REST_GUARD = 3
 
 
 @dataclass(frozen=True)
@@ -505,6 +503,11 @@ class NocFt(Noc):
         return hc, mc
 
     def _finish(self, stage, dt, new, fluxes):
+        held = self._held_inner_nodes(stage, fluxes, new)
+        if held:
+            again = self._hold_inner_nodes(stage, dt, held)
+            if again is not None:
+                return again
         state = stage.state
         parity = state.parity
         h_new, m_new = new.h.copy(), new.m.copy()
@@ -534,33 +537,173 @@ class NocFt(Noc):
         m_new[:lo] = 0.0
         # Margins stay inside the domain, so nothing crosses a boundary: the NT
         # boundary terms, which assume NT contents in the boundary cells, do not apply.
-        rest = None
-        if new.rest is not None:
-            # The margin cells and the cells the tidy-up may touch are the
-            # tracking update's, not the resting split's.
-            rest = new.rest.copy()
-            rest[:lo + _REST_GUARD] = np.nan
-            rest[max(hi + 1 - _REST_GUARD, 0):] = np.nan
+        # Resting splits (`rest.py`): the NT corrector's are valid in every cell it
+        # formed, up to and including the one next to the inner new margin cell;
+        # the two new cells at each margin are the tracking update's, and only a
+        # margin at rest leaves one for its inner new cell (`_resting_margin`).
+        rest = np.full(len(h_new), np.nan) if new.rest is None else new.rest.copy()
+        rest[:max(out[-1]["inner"] + 1, 0)] = np.nan
+        rest[max(out[1]["inner"], 0):] = np.nan
+        for r in out.values():
+            if r["rest"] is not None and 0 <= r["inner"] < len(rest):
+                rest[r["inner"]] = r["rest"]
+        if np.isnan(rest).all():
+            rest = None
         tracked = NocFtState(h_new, m_new, 1 - parity, state.inflow_left, state.inflow_right,
                              rest, x_front=out[1]["x"], x_tail=out[-1]["x"],
                              u_front=out[1]["u"], u_tail=out[-1]["u"])
         return self._tidy(tracked, reset=True)
 
-    def _track(self, stage, fluxes, dt, mg):
-        """The update (72)-(74) of the two new cells around one margin."""
-        dx, lam = self.dx, dt / self.dx
-        s, P = mg.sigma, mg.P
+    def _held_inner_nodes(self, stage, fluxes, new):
+        """Inner nodes of resting margins whose predicted momentum alone is not 0.
+
+        The predictor's threshold (44)-(47) judges a cell by its own slope over
+        half a step; the corrector's judges each new cell by the whole step's flux
+        difference and gravity (SPEC 6.4).  At the inner cell of a resting margin
+        (on a slope steeper than delta the deposit is held by its pressure
+        gradient, which the two measure differently) the predictor may give the
+        node a small momentum while friction holds the new cell on its far side:
+        mass then crosses the node and both cells around it end at rest -- mass
+        moving without momentum, a creep that dies away only slowly (problem 3 at
+        360 cells: 8.6e-5 relative L1 from t = 24 to 240, docs/rest.md).
+
+        Returns
+        -------
+        list of tuple
+            (i1, inner_new, other, margin) for each margin whose material is at
+            rest (no momentum in the margin cell and the inner cells) and whose inner
+            node i1 has a predicted momentum while the NT new cell `other` beyond
+            it (index in the new state) was held; `_hold_inner_nodes` retries those.
+        """
         parity = stage.state.parity
-        i1 = P - s
-        cc = stage.coef["centre"]
+        found = []
+        for mg in self._margins(stage.state):
+            s, P = mg.sigma, mg.P
+            i1 = P - s
+            inner_new = P - parity if s < 0 else P - 1 - parity
+            other = inner_new - s
+            if (mg.u == 0.0 and mg.u_s == 0.0 and stage.m[P] == 0.0 and stage.m[i1] == 0.0
+                    and fluxes.ms[i1] != 0.0 and 0 <= other < len(new.m) and new.m[other] == 0.0):
+                found.append((i1, inner_new, other, mg))
+        return found
+
+    def _hold_inner_nodes(self, stage, dt, held):
+        """The substep again with no momentum at the given inner nodes, if friction holds.
+
+        A cell at rest at t^n whose material is at rest at t^{n+1} on both sides
+        of its node (both new cells it is split into keep m = 0 under the
+        threshold) did not move during the step, so its mid-step momentum is 0.
+        The corrector is rerun with that value (it is conservative as it stands);
+        the result stands only if it confirms itself: the margin is held
+        (`_resting_margin`, margin in place) and the new cell beyond the node still
+        has m = 0.  Otherwise the first result is kept (None is returned).  Each
+        retry zeroes at least one more of the two inner nodes, so it ends.
+        """
+        ms = stage.ms.copy()
+        for i1, *_ in held:
+            ms[i1] = 0.0
+        again = self._correct(replace(stage, ms=ms), dt)
+        for _, inner_new, other, mg in held:
+            x = again.x_front if mg.sigma > 0 else again.x_tail
+            if not (again.rest is not None and math.isfinite(again.rest[inner_new])
+                    and again.m[other] == 0.0 and x == mg.sigma * mg.xi):
+                return None
+        return again
+
+    def _track(self, stage, fluxes, dt, mg):
+        """The update (72)-(74) of the two new cells around one margin.
+
+        A margin whose material is at rest is first tried as staying where it is
+        (`_resting_margin`); only if friction does not hold it does it move with
+        its fitted velocity and acceleration (54), (55).
+        """
+        held = self._resting_margin(stage, fluxes, dt, mg)
+        if held is not None:
+            return held
+        dx = self.dx
         acc = self._acceleration(mg)
         v = mg.u + 0.5 * dt * acc
         if abs(v) * dt > CFL_LIMIT * dx:
             raise StepRejected(0.9 * CFL_LIMIT * dx / abs(v),
                                f"margin Courant number {abs(v) * dt / dx:.3f} > {CFL_LIMIT}")
+        return self._margin_update(stage, fluxes, dt, mg, v, acc, self._fraction(mg))
+
+    def _resting_margin(self, stage, fluxes, dt, mg):
+        """The update of a margin at rest, or None if its material is not at rest.
+
+        The margin's material is at rest when the inner cells and the margin cell
+        have no momentum (so the fitted u and du/ds are 0) and no mass crosses the
+        inner node.  The update (72)-(74) is then taken with the margin fixed
+        (v = 0, no acceleration: case I or II); it stands if the Coulomb threshold
+        leaves both new cells with m = 0 exactly -- the same cell-integrated test
+        that holds every interior cell, here with the pressure at the inner node
+        (case I) or at the face (case II) as the driving force.  The point-wise
+        acceleration (54) at the margin is not used: for a resting deposit its
+        fitted h_x is not a property of the material (the profile at a stopped
+        front need not be smooth), and it would move the margin of material that
+        friction holds.
+
+        Resting margins are split like resting interior cells (SPEC 6.4, item 2;
+        `rest.py`).  The inner new cell is made of two known parts, p_in from the
+        inner cell and p_out from the margin cell; its stored slope 4 (p_out - p_in)
+        (with the outward sign) hands p_out back to the margin's side next substep:
+        as the inner cell's half (the new margin cell was the outer one, case II now
+        and case I next) or, when the inner new cell becomes the margin cell (case I
+        now, II next), as the part alpha beyond its centre in place of the fitted
+        profile's.  The deposit then repeats itself every two substeps to rounding,
+        with the margin where it stopped.  Mass is kept (the parts add up to the
+        contents) and every part is >= 0.
+
+        Returns
+        -------
+        dict or None
+            As `_margin_update`, with ``"rest"`` the slope to store for the inner
+            new cell.
+        """
+        s, P = mg.sigma, mg.P
+        i1 = P - s
+        if not (mg.u == 0.0 and mg.u_s == 0.0 and stage.m[P] == 0.0 and stage.m[i1] == 0.0
+                and fluxes.ms[i1] == 0.0):
+            return None
+        alpha = self._fraction(mg)
+        stored = stage.state.rest
+        h_P = stage.h[P]
+        if mg.xi > mg.xi_c and stored is not None and math.isfinite(stored[P - 1]) and h_P > 0.0:
+            # The margin cell was formed at rest from the inner cell's half and the
+            # old margin cell (case I): its outer part is exactly that margin cell.
+            outer = min(max(0.5 * h_P + s * 0.125 * stored[P - 1], 0.0), h_P)
+            alpha = outer / h_P
+        r = self._margin_update(stage, fluxes, dt, mg, 0.0, 0.0, alpha)
+        if any(mv != 0.0 for _, mv in r["cells"].values()):
+            return None                   # friction does not hold it: the margin moves
+        p_in, p_out = r["parts"]
+        r["rest"] = s * 4.0 * (p_out - p_in)
+        return r
+
+    def _margin_update(self, stage, fluxes, dt, mg, v, acc, alpha):
+        """(72)-(74) for a margin moving with speed v and acceleration acc (outward).
+
+        Parameters
+        ----------
+        alpha : float
+            Part (75) of the margin cell's content beyond its centre.
+
+        Returns
+        -------
+        dict
+            ``x``, ``u`` the new margin position and velocity, ``case``,
+            ``margin_new`` and ``inner`` the new indices of the margin cell and of
+            the inner new cell, ``cells`` the new (h, m) by index, ``parts`` the
+            inner new cell's content from the inner cell and from the margin cell
+            (they add up to it when no flux crosses), ``rest`` None.
+        """
+        dx, lam = self.dx, dt / self.dx
+        s, P = mg.sigma, mg.P
+        parity = stage.state.parity
+        i1 = P - s
+        cc = stage.coef["centre"]
         xi_new = mg.xi + v * dt
         case = classify(mg.xi, xi_new, mg.xi_c)
-        alpha = self._fraction(mg)
         dt_t, tau = crossing(case, dt, mg.xi, v, mg.xi_c)
         xi_inner = mg.xi_c - dx                    # centre of the inner neighbour, outward frame
         w_inner, w_c = margin_source_weights(case, dt, dt_t, mg.xi, xi_new, xi_inner, mg.xi_c)
@@ -623,8 +766,10 @@ class NocFt(Noc):
 
         inner_new = P - parity if s < 0 else P - 1 - parity
         outer_new = P - 1 - parity if s < 0 else P - parity
+        part_out = (1.0 - alpha) * h_P
         if case in (1, 4):
             # Case IV leaves a residue in the outer cell (O(dx^3)); it joins the margin cell.
+            part_out += h_out
             h_in, m_in, h_out, m_out = h_in + h_out, m_in + m_out, 0.0, 0.0
             margin_new = inner_new
         else:
@@ -632,8 +777,10 @@ class NocFt(Noc):
             if xi_new - mg.xi_c < self.options["empty_fraction"] * dx or h_out <= 0.0:
                 # Nearly empty new margin cell: its content (possibly slightly
                 # negative) joins the inner cell; the margin keeps its position.
+                part_out += h_out
                 h_in, m_in, h_out, m_out = h_in + h_out, m_in + m_out, 0.0, 0.0
         return {"x": s * xi_new, "u": s * (mg.u + dt * acc), "case": case, "margin_new": margin_new,
+                "inner": inner_new, "parts": (half_h, part_out), "rest": None,
                 "cells": {inner_new: (h_in, s * m_in), outer_new: (h_out, s * m_out)}}
 
     def _fraction(self, mg):
