@@ -491,7 +491,7 @@ def correct(h, dh, dm, ch, cm, quadratic, beta, hs, ms, content, m_content, pari
             m_new[0] = 0.0
         if iopt[IOPT_RIGHT] == _WALL:
             m_new[count - 1] = 0.0
-    # Resting split (rest.py): a cell formed without any flux remembers the
+    # Resting split (docs/rest.md, SPEC 6.4): a cell formed without any flux remembers the
     # slope that splits it back into the halves it was made of.
     h_a, h_b = h[A], h[B]
     rest = np.empty(count)

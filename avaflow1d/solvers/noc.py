@@ -38,7 +38,7 @@ class NocState:
         Mass that has entered through x_min and x_max since t = 0 (exact at
         parity 0).
     rest : ndarray or None
-        Resting slopes of h (`avaflow1d.solvers.rest`).
+        Resting slopes of h (docs/rest.md).
     """
 
     h: np.ndarray
@@ -47,7 +47,7 @@ class NocState:
     inflow_left: float = 0.0
     inflow_right: float = 0.0
     #: Slopes of h that split resting cells back into the halves they were made of
-    #: (NaN where a cell is not at rest; None: none at rest), see `rest.py`.
+    #: (NaN where a cell is not at rest; None: none at rest), see docs/rest.md.
     rest: np.ndarray | None = None
 
 

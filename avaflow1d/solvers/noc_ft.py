@@ -537,7 +537,7 @@ class NocFt(Noc):
         m_new[:lo] = 0.0
         # Margins stay inside the domain, so nothing crosses a boundary: the NT
         # boundary terms, which assume NT contents in the boundary cells, do not apply.
-        # Resting splits (`rest.py`): the NT corrector's are valid in every cell it
+        # Resting splits (docs/rest.md): the NT corrector's are valid in every cell it
         # formed, up to and including the one next to the inner new margin cell;
         # the two new cells at each margin are the tracking update's, and only a
         # margin at rest leaves one for its inner new cell (`_resting_margin`).
@@ -644,7 +644,7 @@ class NocFt(Noc):
         friction holds.
 
         Resting margins are split like resting interior cells (SPEC 6.4, item 2;
-        `rest.py`).  The inner new cell is made of two known parts, p_in from the
+        docs/rest.md).  The inner new cell is made of two known parts, p_in from the
         inner cell and p_out from the margin cell; its stored slope 4 (p_out - p_in)
         (with the outward sign) hands p_out back to the margin's side next substep:
         as the inner cell's half (the new margin cell was the outer one, case II now
