@@ -255,6 +255,7 @@ class NocFt(Noc):
         # no pair of margins to track: it runs as plain `noc`, which reports its
         # margins by threshold; u_front and u_tail are NaN.
         self._plain = None
+        self._margin_cache = None
         if not (np.isfinite(lo) and np.isfinite(hi)):
             own = {k.name for k in Noc.OPTIONS}
             self._plain = Noc(problem, **{k: v for k, v in self.options.items() if k in own and v is not None})
@@ -305,6 +306,19 @@ class NocFt(Noc):
         return _Margin(sigma, P, xi, sigma * (x0 + P * dx), d, u, u_s, ah, inner, bh)
 
     def _margins(self, state):
+        """The front and the tail of `state` (`_Margin`), computed once per state.
+
+        Every hook of a substep asks for them; states are not changed once made,
+        so the last answer is kept with the state it belongs to.
+        """
+        cached = self._margin_cache
+        if cached is not None and cached[0] is state:
+            return cached[1]
+        margins = self._compute_margins(state)
+        self._margin_cache = (state, margins)
+        return margins
+
+    def _compute_margins(self, state):
         h = np.concatenate([[0.0], state.h, [0.0]])
         m = np.concatenate([[0.0], state.m, [0.0]])
         P_front, _ = self._locate(state.x_front, 1, state.parity)
