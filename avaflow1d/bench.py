@@ -98,10 +98,19 @@ def work_precision(problems=("cap", "shock"), solvers=None, quick=False, repeat=
     from .scene import load_scene
 
     rows = []
+    warm = set()
     for problem in problems:
         spec = PROBLEMS[problem]
         path = os.path.join(_configs_dir(), spec["config"])
         for solver, recon in cases(solvers):
+            if solver not in warm:
+                # Untimed: the first run of a backend loads its compiled kernels.
+                warm.add(solver)
+                try:
+                    run(load_scene(path, [f"domain.cells={spec['quick'][0]}", f"solver.name={solver}",
+                                          "output.times=[0,0.1]"]))
+                except SimulationFailed:
+                    pass
             for cells in spec["quick"] if quick else spec["ladder"]:
                 overrides = list(spec["overrides"]) + [f"domain.cells={cells}", f"solver.name={solver}"]
                 scene = load_scene(path, overrides)

@@ -91,7 +91,10 @@ def main(argv=None):
     ratios = [t_py / t_c for _, t_py, t_c in interior]
     ft_overhead = figures["overhead"].get("noc-ft", (np.nan, np.nan))[0]
     t_run, t_bare, t_help, t_pass = figures["processes"]
-    sizes, times, slope = figures["scaling"]
+    scaling = figures["scaling"]
+    sizes, times, steps, slope, step_slope = scaling["shock"]
+    c_sizes, c_times, c_steps, c_slope, c_step_slope = scaling["cap"]
+    startup = figures["startup"]
     rss = figures["rss"]
 
     md = [
@@ -124,11 +127,16 @@ def main(argv=None):
         _pivot(table, "shock"),
         "",
         "How to read it: at a given error, a point further left is cheaper.  On the cap",
-        "noc-ft reaches errors the captured schemes do not reach at any resolution of the",
-        "ladder (the captured margins are first order), at a higher cost per step; on the",
-        "shock the limited reconstructions are within a factor of a few of each other and",
-        "the unlimited ones oscillate.  The Lagrangian backend has no shock capturing: on",
-        "the shock its runs stop (status column of the CSV).",
+        "noc-ft with central slopes (or central3, weno3) reaches errors the captured",
+        "schemes do not reach at any resolution of the ladder (their captured margins",
+        "are first order), at a higher cost per step.  The shock has no vacuum margins:",
+        "noc-ft runs it as plain noc, and all reconstructions are within a factor of",
+        "two of each other.  The Lagrangian backend has no shock capturing: it runs the",
+        "shock but puts it in the wrong place (E about 0.23 at every resolution;",
+        "docs/lagrangian.md explains why).  A status other than success marks a run",
+        "that stopped: central3 with noc on the cap (the unlimited quadratic at the dry",
+        "margins runs away and the step collapses at t = 0.05), and some limited slopes",
+        "with noc-ft on the coarsest cap grid (the front overshoots the domain's end).",
         "",
         "## Speed against the practical limit",
         "",
@@ -149,7 +157,9 @@ def main(argv=None):
         "| `avaflow1d --help` within 0.2 s of `python -c pass` | "
         + _met(f"{t_help:.3f} s against {t_pass:.3f} s: +{t_help - t_pass:.3f} s", t_help - t_pass <= 0.2) + " |",
         "| cost against N at fixed CFL: slope 2.0 +- 0.15 | "
-        + _met(f"{slope:.2f} over N = {sizes[0]}..{sizes[-1]}", abs(slope - 2.0) <= 0.15) + " |",
+        + _met(f"shock: {slope:.2f} over N = {sizes[0]}..{sizes[-1]} (steps {step_slope:.2f})",
+               abs(slope - 2.0) <= 0.15)
+        + f"; cap: {c_slope:.2f} over N = {c_sizes[0]}..{c_sizes[-1]} (steps {c_step_slope:.2f}, see below) |",
         "| memory as N; peak RSS at 10^6 cells reported | "
         + ", ".join(f"{n:,} cells: {r:.0f} MiB" for n, r in rss) + " |",
         "",
@@ -162,8 +172,39 @@ def main(argv=None):
         md.append(f"| {solver} | {a * 1e6:.1f} | {b * 1e9:.1f} |")
     md += [
         "",
-        "Cost of the cap to t = 8 at CFL 0.3 (CPU time of `avaflow1d.run`): "
-        + ", ".join(f"N = {n}: {t:.3f} s" for n, t in zip(sizes, times)) + ".",
+        "### Start-up",
+        "",
+        "Wall time of each phase of `avaflow1d run configs/parabolic_cap.toml`, in",
+        "fresh processes (medians; `speed.startup_breakdown`):",
+        "",
+        "| phase | s |",
+        "|---|---|",
+        *[f"| {k} | {v:.3f} |" for k, v in startup.items()],
+        "",
+        "numba's own start-up (its import and the set-up on the first call of a",
+        "cached kernel: its typing and target registries, and a BLAS probe that",
+        "imports scipy.linalg) is by itself larger than the 0.6 s the target allows;",
+        "everything else a run adds to the bare imports (scene, 1194 steps, the",
+        "Dataset, the file) takes about a tenth of a second.  scipy.optimize, dask,",
+        "dask.distributed and matplotlib are not imported (`tests/test_startup.py`).",
+        "",
+        "### Cost against N",
+        "",
+        "CPU time of whole `noc` runs at fixed CFL (`speed.scaling`):",
+        "",
+        "| problem | N | steps | CPU s |",
+        "|---|---|---|---|",
+        *[f"| {p} | {n} | {k} | {t:.3f} |" for p, (ns, ts, ks, _, _) in scaling.items()
+          for n, t, k in zip(ns, ts, ks)],
+        "",
+        "The cost per cell and step is flat over these N (the kernel's own figures",
+        "above), and on the shock the steps grow as N, so the cost grows as N^2.  On",
+        "the cap with cut-off vacuum the steps grow faster than N: thin cells just",
+        "above h_min ahead of the front and in the tail carry velocities above the",
+        "avalanche's (at 4000 cells, |u| = 11.4 in a cell of h = 4e-4 at t = 4, against",
+        "3.7 in the bulk), and they set the CFL step.  That is a property of the",
+        "captured dry front (the velocity bound of `docs/numerics.md` limits it, does",
+        "not remove it), not of the cost per step; noc-ft has no such cells.",
         "",
         "### The kernel",
         "",

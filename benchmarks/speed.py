@@ -129,25 +129,83 @@ def paired(cmd_a, cmd_b, pairs=9, env=None):
     return statistics.median(a), statistics.median(b)
 
 
-def scaling(sizes=(1000, 2000, 4000, 8000)):
-    """CPU time of the whole run of the cap to t = 8 at fixed CFL against N; slope on log-log.
+_STARTUP = r"""
+import sys, time
+t = [time.perf_counter()]
+import numpy, xarray, netCDF4, pint
+t.append(time.perf_counter())
+import numba
+t.append(time.perf_counter())
+from avaflow1d.solvers import kernels
+t.append(time.perf_counter())
+# The first call of any cached kernel sets numba up (typing and target
+# registries, its BLAS probe) and loads the machine code.
+kernels.max_speed(numpy.zeros(1), numpy.zeros(1), numpy.zeros((3, kernels.FIELDS, 3)), False, 0.0)
+t.append(time.perf_counter())
+import avaflow1d
+from avaflow1d.output.io import write_netcdf
+from avaflow1d.scene import load_scene
+scene = load_scene(sys.argv[1])
+t.append(time.perf_counter())
+ds = avaflow1d.run(scene)
+t.append(time.perf_counter())
+write_netcdf(ds, sys.argv[2])
+t.append(time.perf_counter())
+print(" ".join(repr(b - a) for a, b in zip(t, t[1:])))
+"""
 
-    Steps grow as N and each costs a fixed part plus a part per cell, so the
-    slope tends to 2 once the per-cell part dominates (N of a thousand and more).
+#: Phases of `_STARTUP`.
+STARTUP_PHASES = ("bare imports", "import numba", "import avaflow1d.solvers and its kernels",
+                  "first kernel call (numba set-up, cache load)",
+                  "avaflow1d imports and scene", "run (backend, time loop, Dataset)", "write netCDF")
+
+
+def startup_breakdown(repeat=5):
+    """Median wall time of each start-up phase of a cap run, in a fresh process each time."""
+    samples = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for _ in range(repeat):
+            out = subprocess.run([sys.executable, "-c", _STARTUP, os.path.join(ROOT, "configs", "parabolic_cap.toml"),
+                                  os.path.join(tmp, "cap.nc")], check=True, capture_output=True, text=True)
+            samples.append([float(v) for v in out.stdout.split()])
+    return dict(zip(STARTUP_PHASES, np.median(np.asarray(samples), axis=0)))
+
+
+#: Problems of the cost-against-N measurement: scene, its end time, resolutions.
+SCALING = {
+    "shock": ("shock.toml", 6.0, (4000, 8000, 16000, 32000)),
+    "cap": ("parabolic_cap.toml", 8.0, (1000, 2000, 4000, 8000)),
+}
+
+
+def scaling(problem, sizes=None):
+    """CPU time of whole `noc` runs at fixed CFL against N; slopes on log-log.
+
+    Each step costs a fixed part plus a part per cell, so with steps growing as N
+    the cost's slope tends to 2 once the per-cell part dominates.  The shock has
+    no vacuum: its largest wave speed, and so its steps, are set by the flow.
+
+    Returns
+    -------
+    sizes, times, steps, slope of time, slope of steps
     """
     import avaflow1d
     from avaflow1d.scene import load_scene
 
-    times = []
+    config, t_end, ladder = SCALING[problem]
+    sizes = sizes or ladder
+    times, steps = [], []
     for i, n in enumerate((sizes[0],) + tuple(sizes)):
-        scene = load_scene(os.path.join(ROOT, "configs", "parabolic_cap.toml"),
-                           [f"domain.cells={n}", "output.times=[0,8]"])
+        scene = load_scene(os.path.join(ROOT, "configs", config),
+                           [f"domain.cells={n}", f"output.times=[0,{t_end}]", "solver.name=noc"])
         start = time.process_time()
-        avaflow1d.run(scene)
+        ds = avaflow1d.run(scene)
         if i:  # the first run only warms caches
             times.append(time.process_time() - start)
-    slope = np.polyfit(np.log(sizes), np.log(times), 1)[0]
-    return sizes, times, slope
+            steps.append(int(ds.attrs["run_steps"]))
+    logn = np.log(sizes)
+    return (sizes, times, steps, np.polyfit(logn, np.log(times), 1)[0],
+            np.polyfit(logn, np.log(steps), 1)[0])
 
 
 def peak_rss(cells):
@@ -171,8 +229,9 @@ def suite(quick=False, say=print):
     dict
         ``interior``: rows (N, s per cell update of noc, of C); ``overhead``:
         solver -> (s per step, s per cell per step); ``processes``: (run, bare
-        imports, --help, python -c pass) medians in s; ``scaling``: (sizes, CPU
-        times, slope); ``rss``: rows (cells, MiB).
+        imports, --help, python -c pass) medians in s; ``scaling``: problem ->
+        (sizes, CPU times, steps, slope of time, slope of steps); ``rss``: rows
+        (cells, MiB).
     """
     from avaflow1d.solvers import solvers
 
@@ -206,10 +265,17 @@ def suite(quick=False, say=print):
         say(f"   avaflow1d --help {t_help:6.3f} s, python -c pass {t_pass:6.3f} s, "
             f"difference {t_help - t_pass:6.3f} s (target <= 0.2 s)")
         out["processes"] = (t_run, t_bare, t_help, t_pass)
-    sizes, times, slope = scaling((200, 400) if quick else (1000, 2000, 4000, 8000))
-    out["scaling"] = (sizes, times, slope)
-    say("4. cost against N at fixed CFL (cap to t = 8, CPU time of the whole run)")
-    say("   " + ", ".join(f"N={n}: {t:.3f} s" for n, t in zip(sizes, times)) + f"; slope {slope:.2f} (target 2.0 +- 0.15)")
+    out["startup"] = startup_breakdown(3 if quick else 7)
+    say("   start-up of a cap run by phase (medians, fresh processes): "
+        + "; ".join(f"{k} {v:.3f} s" for k, v in out["startup"].items()))
+    say("4. cost against N at fixed CFL (noc, CPU time of the whole run)")
+    out["scaling"] = {}
+    for problem in SCALING:
+        sizes = ((200, 400) if quick else None)
+        sizes, times, steps, slope, step_slope = scaling(problem, sizes)
+        out["scaling"][problem] = (sizes, times, steps, slope, step_slope)
+        say(f"   {problem}: " + ", ".join(f"N={n}: {t:.3f} s ({k} steps)" for n, t, k in zip(sizes, times, steps))
+            + f"; slope {slope:.2f} (target 2.0 +- 0.15), steps {step_slope:.2f}")
     cells = (10_000, 100_000) if quick else (100_000, 1_000_000)
     out["rss"] = [(n, peak_rss(n)) for n in cells]
     say("   peak RSS: " + ", ".join(f"{n} cells {r:.0f} MiB" for n, r in out["rss"]))
