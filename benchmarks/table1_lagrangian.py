@@ -17,8 +17,6 @@ import math
 import pathlib
 import time
 
-import numpy as np
-
 from avaflow1d.comparison import material_cell_errors
 
 CONFIG = pathlib.Path(__file__).resolve().parents[1] / "configs" / "parabolic_cap.toml"

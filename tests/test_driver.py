@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from avaflow1d.driver import integrate
-from avaflow1d.errors import SimulationFailed, StepRejected
+from avaflow1d.errors import StepRejected
 from avaflow1d.solvers.base import Observation
 
 

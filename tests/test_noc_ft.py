@@ -96,7 +96,7 @@ def test_every_table_run_conserves_mass_and_stays_positive(table1):
 
 def test_lemma_is_exact_on_a_linear_source_vanishing_on_a_moving_front():
     """int_Q k (x_F(t) - x) over Q = {x0 < x < x_F(t)}, x_F linear in t, against (64)."""
-    k, tau, x0 = 0.7, 0.3, 1.0
+    k, tau = 0.7, 0.3
     for a, b in ((0.4, 0.9), (0.9, 0.4), (0.0, 0.5), (0.5, 0.5)):
         exact = k * tau * (a * a + a * b + b * b) / 6.0      # int_0^tau k w(t)^2 / 2 dt
         node = k * 0.5 * (a + b)                             # s(x0, t0 + tau/2)

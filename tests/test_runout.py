@@ -1,7 +1,6 @@
 """The paper's problem 3 (configs/runout.toml): an avalanche comes to rest on the run-out
 and a shock travels back upslope (SPEC 6.3, issue 5)."""
 
-import math
 
 import numpy as np
 import pytest

@@ -3,7 +3,6 @@
 import math
 
 import numpy as np
-import pytest
 
 import avaflow1d
 from avaflow1d.scene import load_scene_dict

@@ -1,7 +1,5 @@
 """Centripetal addition to the normal load on a curved track: tan(delta) lambda kappa u^2."""
 
-import numpy as np
-
 from .effect import Effect
 
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import difflib
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 from ..errors import SceneError
@@ -213,7 +213,7 @@ def _table_unit_factor(units, column, kind, setting, where):
     if units is None:
         raise SceneError(
             f"{where}.units",
-            f'is missing: a physical scene\'s table needs its units, e.g. units = "m"',
+            'is missing: a physical scene\'s table needs its units, e.g. units = "m"',
         )
     if isinstance(units, dict):
         unit = units.get(column)

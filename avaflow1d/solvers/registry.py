@@ -69,5 +69,5 @@ def validate_options(name, raw, setting):
             print(f"avaflow1d: warning: {where} is not used by solver {name!r}; ignored", file=sys.stderr)
         else:
             everything = set(own) | others | {"name", "cfl"}
-            raise OptionError(where, f"is not an option of any solver" + suggest(key, everything))
+            raise OptionError(where, "is not an option of any solver" + suggest(key, everything))
     return out
