@@ -3,7 +3,10 @@
 from __future__ import annotations
 
 import copy
+import math
 import pathlib
+
+import numpy as np
 
 import pytest
 
@@ -78,6 +81,37 @@ SHOCK = {
     "solver": {"name": "noc", "cfl": 0.45, "reconstruction": "minmod"},
     "output": {"times": [0.0, 3.0, 6.0]},
 }
+
+
+#: A physical cap on a plane (units on every value).
+PHYSICAL = {
+    "scene": {"units": "physical", "title": "physical cap"},
+    "domain": {"x_min": "0 m", "x_max": "200 m", "cells": 50},
+    "topography": {"kind": "plane", "inclination": "35 deg"},
+    "material": {"basal_friction": "30 deg", "internal_friction": "32 deg"},
+    "release": {"kind": "cap", "centre": "40 m", "half_length": "20 m", "height": "2 m"},
+    "output": {"times": ["0 s", "2 s"]},
+}
+
+
+def map_profile(crs="EPSG:2056"):
+    """A straight measured profile in Swiss map coordinates, 30 degrees from east."""
+    d = np.linspace(0.0, 300.0, 13)
+    angle = math.radians(30.0)
+    topo = {"kind": "profile",
+            "points": {"easting": [float(2600000.0 + v * math.cos(angle)) for v in d],
+                       "northing": [float(1200000.0 + v * math.sin(angle)) for v in d],
+                       "z": [float(1500.0 - 0.7 * v) for v in d], "units": "m"}}
+    if crs:
+        topo["crs"] = crs
+    return {
+        "scene": {"title": "profile", "units": "physical"},
+        "domain": {"x_min": "10 m", "x_max": "300 m", "cells": 40},
+        "topography": topo,
+        "material": {"basal_friction": "25 deg", "internal_friction": "30 deg"},
+        "release": {"kind": "cap", "centre": "60 m", "half_length": "20 m", "height": "3 m"},
+        "output": {"times": ["0 s", "2 s"]},
+    }
 
 
 def scene_doc(base, **changes):

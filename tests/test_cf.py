@@ -1,6 +1,5 @@
 """Every kind of file the project writes passes the CF 1.11 checker; units and GIS metadata."""
 
-import math
 
 import numpy as np
 import pytest
@@ -12,39 +11,9 @@ from avaflow1d.output.attrs import TIME_UNITS
 from avaflow1d.output.io import write_netcdf
 from avaflow1d.output.table import annotate_table
 from avaflow1d.scene import load_scene_dict
-from conftest import CAP, SHOCK, scene_doc
+from conftest import CAP, PHYSICAL, SHOCK, map_profile, scene_doc
 
 pytest.importorskip("compliance_checker")
-
-PHYSICAL = {
-    "scene": {"units": "physical", "title": "physical cap"},
-    "domain": {"x_min": "0 m", "x_max": "200 m", "cells": 50},
-    "topography": {"kind": "plane", "inclination": "35 deg"},
-    "material": {"basal_friction": "30 deg", "internal_friction": "32 deg"},
-    "release": {"kind": "cap", "centre": "40 m", "half_length": "20 m", "height": "2 m"},
-    "output": {"times": ["0 s", "2 s"]},
-}
-
-
-def _profile(crs="EPSG:2056"):
-    """A straight measured profile in Swiss map coordinates, 30 degrees from east."""
-    d = np.linspace(0.0, 300.0, 13)
-    angle = math.radians(30.0)
-    topo = {"kind": "profile",
-            "points": {"easting": [float(2600000.0 + v * math.cos(angle)) for v in d],
-                       "northing": [float(1200000.0 + v * math.sin(angle)) for v in d],
-                       "z": [float(1500.0 - 0.7 * v) for v in d], "units": "m"}}
-    if crs:
-        topo["crs"] = crs
-    return {
-        "scene": {"title": "profile", "units": "physical"},
-        "domain": {"x_min": "10 m", "x_max": "300 m", "cells": 40},
-        "topography": topo,
-        "material": {"basal_friction": "25 deg", "internal_friction": "30 deg"},
-        "release": {"kind": "cap", "centre": "60 m", "half_length": "20 m", "height": "3 m"},
-        "output": {"times": ["0 s", "2 s"]},
-    }
-
 
 def check(path):
     """Failed CF 1.11 checks of a file: {"high": [...], "medium": [...], "low": [...]}."""
@@ -82,7 +51,7 @@ KINDS = {
     "dimensionless run": _cap,
     "physical run": lambda: avaflow1d.run(load_scene_dict(PHYSICAL)),
     "shock run": lambda: avaflow1d.run(load_scene_dict(scene_doc(SHOCK, output__times=[0.0, 1.0]))),
-    "map profile run": lambda: avaflow1d.run(load_scene_dict(_profile())),
+    "map profile run": lambda: avaflow1d.run(load_scene_dict(map_profile())),
     "diff": lambda: compare(_cap(), avaflow1d.run(load_scene_dict(
         scene_doc(CAP, output__times=[0.0, 1.0], solver__reconstruction="minmod", domain__cells=60)))),
     "exact diff": lambda: compare(_cap(), exact=True),
@@ -151,11 +120,11 @@ def test_pint_quantify_and_back(kind, tmp_path):
 def test_map_coordinates_and_grid_mapping(tmp_path):
     import netCDF4
 
-    ds = avaflow1d.run(load_scene_dict(_profile()))
+    ds = avaflow1d.run(load_scene_dict(map_profile()))
     from avaflow1d.scene import load_scene_dict as again_scene
     from avaflow1d.topography import build_track
 
-    track = build_track(again_scene(_profile()).topography)
+    track = build_track(again_scene(map_profile()).topography)
     east, north = track.easting_northing(ds.x.values)
     np.testing.assert_allclose(ds.easting.values, east)
     np.testing.assert_allclose(ds.northing.values, north)
@@ -173,7 +142,7 @@ def test_map_coordinates_and_grid_mapping(tmp_path):
 
 
 def test_map_profile_without_crs():
-    ds = avaflow1d.run(load_scene_dict(_profile(crs=None)))
+    ds = avaflow1d.run(load_scene_dict(map_profile(crs=None)))
     assert "easting" in ds.coords and "crs" not in ds.variables
     assert "grid_mapping" not in ds.h.attrs
 

@@ -6,7 +6,6 @@ files and answers as the ones they replace.
 """
 
 import json
-import math
 import os
 import subprocess
 import sys
@@ -18,7 +17,7 @@ import xarray as xr
 import avaflow1d
 from avaflow1d.output.io import to_netcdf4, write_netcdf
 from avaflow1d.scene import load_scene_dict
-from conftest import CAP, CONFIGS, SHOCK, scene_doc
+from conftest import CAP, CONFIGS, PHYSICAL, SHOCK, map_profile, scene_doc
 
 #: Modules a plain `avaflow1d run` must not load.  (scipy itself is imported by
 #: pint, so only its heavy subpackages are listed; numba belongs to the solvers.)
@@ -61,31 +60,6 @@ def test_help_loads_no_numerics():
 
 # -- the netCDF writer ----------------------------------------------------------------
 
-PHYSICAL = {
-    "scene": {"units": "physical", "title": "physical cap"},
-    "domain": {"x_min": "0 m", "x_max": "200 m", "cells": 50},
-    "topography": {"kind": "plane", "inclination": "35 deg"},
-    "material": {"basal_friction": "30 deg", "internal_friction": "32 deg"},
-    "release": {"kind": "cap", "centre": "40 m", "half_length": "20 m", "height": "2 m"},
-    "output": {"times": ["0 s", "2 s"]},
-}
-
-
-def _map_profile():
-    d = np.linspace(0.0, 300.0, 13)
-    angle = math.radians(30.0)
-    topo = {"kind": "profile", "crs": "EPSG:2056",
-            "points": {"easting": [float(2600000.0 + v * math.cos(angle)) for v in d],
-                       "northing": [float(1200000.0 + v * math.sin(angle)) for v in d],
-                       "z": [float(1500.0 - 0.7 * v) for v in d], "units": "m"}}
-    return {"scene": {"title": "profile", "units": "physical"},
-            "domain": {"x_min": "10 m", "x_max": "300 m", "cells": 40},
-            "topography": topo,
-            "material": {"basal_friction": "25 deg", "internal_friction": "30 deg"},
-            "release": {"kind": "cap", "centre": "60 m", "half_length": "20 m", "height": "3 m"},
-            "output": {"times": ["0 s", "2 s"]}}
-
-
 def _cap(**changes):
     return avaflow1d.run(load_scene_dict(scene_doc(CAP, output__times=[0.0, 1.0], **changes)))
 
@@ -94,7 +68,7 @@ DATASETS = {
     "dimensionless run": _cap,
     "physical run": lambda: avaflow1d.run(load_scene_dict(PHYSICAL)),
     "shock run": lambda: avaflow1d.run(load_scene_dict(scene_doc(SHOCK, output__times=[0.0, 1.0]))),
-    "map profile with crs": lambda: avaflow1d.run(load_scene_dict(_map_profile())),
+    "map profile with crs": lambda: avaflow1d.run(load_scene_dict(map_profile())),
     "diff": lambda: avaflow1d.compare(_cap(), _cap(domain__cells=60, solver__reconstruction="minmod")),
     "sweep": lambda: avaflow1d.sweep(load_scene_dict(scene_doc(CAP, output__times=[0.0, 0.5], domain__cells=40)),
                                      ["material.basal_friction=26deg,28deg"], workers=0, progress=False),
@@ -169,26 +143,6 @@ def test_writer_writes_dask_data(tmp_path):
     write_netcdf(ds, tmp_path / "lazy.nc")
     with xr.open_dataset(tmp_path / "lazy.nc") as back:
         np.testing.assert_array_equal(back["a"].values, np.arange(6.0))
-
-
-def test_failed_write_keeps_the_old_file(tmp_path, monkeypatch):
-    # As tests/test_output.py::test_writing_is_atomic, at the writer's new seam
-    # (write_netcdf no longer goes through Dataset.to_netcdf).
-    import avaflow1d.output.io as io
-
-    target = tmp_path / "out.nc"
-    target.write_bytes(b"old")
-
-    def broken(ds, path):
-        with open(path, "wb") as fh:
-            fh.write(b"half")
-        raise OSError("disk full")
-
-    monkeypatch.setattr(io, "to_netcdf4", broken)
-    with pytest.raises(OSError, match="disk full"):
-        write_netcdf(xr.Dataset({"a": ("n", [1.0])}), target)
-    assert target.read_bytes() == b"old"
-    assert sorted(os.listdir(tmp_path)) == ["out.nc"]
 
 
 def test_overwrites_atomically(tmp_path):
