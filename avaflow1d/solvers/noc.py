@@ -15,7 +15,7 @@ import numpy as np
 from ..errors import SimulationFailed, StepRejected
 from ..scene.schema import Key
 from .base import Backend, Observation
-from .reconstruct import RECONSTRUCTIONS, SLOPES, WENO_EPS
+from .reconstruct import SLOPES, WENO_EPS
 
 __all__ = ["Noc", "NocState", "margins_by_threshold"]
 
@@ -161,8 +161,6 @@ class Noc(Backend):
             o.get("margin_threshold") if o.get("margin_threshold") is not None else 1e-3 * p.h_scale
         )
         self.h_dry = 1e-12 * p.h_scale
-        self.reconstruction = RECONSTRUCTIONS[o["reconstruction"]]
-        self.slope = self.reconstruction.slope
         self.dx = p.dx
         self.physics = p.physics
         self.switching = p.physics.switching
@@ -182,7 +180,6 @@ class Noc(Backend):
         iopt[k.IOPT_JACOBIAN_FREE] = o["predictor"] == "jacobian-free"
         iopt[k.IOPT_SWITCHING] = self.switching
         iopt[k.IOPT_REST_ACTIVE] = o["k_rest"] == "active"
-        iopt[k.IOPT_DBETA] = c0.dbeta_act is not None
         iopt[k.IOPT_RESIST] = c0.resist is not None
         iopt[k.IOPT_U2] = c0.resist_u2 is not None
         iopt[k.IOPT_LEFT] = k.SIDE[self.problem.left]
@@ -219,8 +216,7 @@ class Noc(Backend):
             self._coef_array.append(arr)
         self._no_rest = np.empty(1)
         # Subclasses that patch a hook run the substep piece by piece.
-        hooks = ("_substep", "_predict", "_reconstruct", "_new_contents", "_correct", "_finish")
-        self._fused = all(getattr(type(self), h) is getattr(Noc, h) for h in hooks)
+        self._fused = all(getattr(type(self), name) is own for name, own in _OWN_HOOKS.items())
 
     # -- fixed point sets ------------------------------------------------------
     def _point_sets(self, parity):
@@ -252,8 +248,7 @@ class Noc(Backend):
         return 2.0 * self.problem.cfl * self.dx / max(self._max_speed(state), 1e-300)
 
     def step(self, state, dt):
-        # (type(self)._substep is looked up here: tests patch it to force failures.)
-        if not self._fused or type(self)._substep is not _FUSED_SUBSTEP:
+        if not self._fused:
             half = 0.5 * dt
             mid = self._substep(state, half)
             speed = self._max_speed(mid)
@@ -375,5 +370,7 @@ class Noc(Backend):
         return h, m
 
 
-#: The compiled substep; `Noc.step` takes both substeps in one call unless it is patched.
-_FUSED_SUBSTEP = Noc._substep
+#: Noc's own hooks: a class (or a test) that replaces any of them runs the substep
+#: piece by piece through them instead of the fused kernel calls.
+_OWN_HOOKS = {name: Noc.__dict__[name] for name in
+              ("_substep", "_predict", "_reconstruct", "_new_contents", "_correct", "_finish")}
