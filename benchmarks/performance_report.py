@@ -239,11 +239,9 @@ def main(argv=None):
         "",
     ]
     path = os.path.join(args.output, "performance.md")
-    from avaflow1d.output.io import atomic_path
+    from avaflow1d.output.io import write_text
 
-    with atomic_path(path, suffix=".md") as tmp:
-        with open(tmp, "w", encoding="utf-8") as fh:
-            fh.write("\n".join(md))
+    write_text(path, "\n".join(md), suffix=".md")
     print(f"wrote {path}")
 
 

@@ -120,12 +120,10 @@ def main(argv=None):
         "## Hard-case suite (the 10^5-step runs are in the test suite)", "", hard_cases_section(),
     ]
     parts.append(f"\n(regenerated in {time.perf_counter() - start:.0f} s)\n")
-    from avaflow1d.output.io import atomic_path
+    from avaflow1d.output.io import write_text
 
     path = os.path.join(folder, "report.md")
-    with atomic_path(path, suffix=".md") as tmp:
-        with open(tmp, "w", encoding="utf-8") as fh:
-            fh.write("\n".join(parts))
+    write_text(path, "\n".join(parts), suffix=".md")
     print(f"wrote {path}")
 
 

@@ -64,13 +64,9 @@ def write_markdown(names):
                 lines += [f"![{name}{suffix}]({file})", "", f"*{caption}*", ""]
     text = "\n".join(lines).rstrip() + "\n"
     sys.path.insert(0, ROOT)
-    from avaflow1d.output.io import atomic_path
+    from avaflow1d.output.io import write_text
 
-    path = os.path.join(HERE, "plots.md")
-    with atomic_path(path, suffix=".md") as tmp:
-        with open(tmp, "w", encoding="utf-8") as fh:
-            fh.write(text)
-    return path
+    return write_text(os.path.join(HERE, "plots.md"), text, suffix=".md")
 
 
 def main():

@@ -5,7 +5,7 @@ from __future__ import annotations
 import os
 import secrets
 
-__all__ = ["write_netcdf", "to_netcdf4", "atomic_path"]
+__all__ = ["write_netcdf", "write_text", "to_netcdf4", "atomic_path"]
 
 
 class atomic_path:
@@ -35,6 +35,14 @@ class atomic_path:
             except FileNotFoundError:
                 pass
         return False
+
+
+def write_text(path, text, suffix=".tmp"):
+    """Write `text` (UTF-8) to `path`, atomically; returns `path`."""
+    with atomic_path(path, suffix=suffix) as tmp:
+        with open(tmp, "w", encoding="utf-8") as fh:
+            fh.write(text)
+    return os.fspath(path)
 
 
 def write_netcdf(ds, path):
