@@ -23,8 +23,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-__all__ = ["RECON", "SIDE", "pad", "reconstruct", "slopes", "predict", "new_contents", "correct",
-           "substep", "step", "max_speed", "cutoff"]
+__all__ = ["RECON", "SIDE", "pad", "reconstruct", "reconstruct_pair", "slopes", "predict",
+           "new_contents", "correct", "substep", "no_entry", "step", "max_speed", "cutoff"]
 
 #: Reconstruction codes.
 RECON = {"central": 0, "minmod": 1, "mc": 2, "vanleer": 3, "superbee": 4, "weno2": 5, "weno3": 6,
@@ -35,7 +35,8 @@ SIDE = {"free": 0, "outflow": 1, "inflow": 2, "wall": 3}
 # Integer options.
 IOPT_RECON, IOPT_JACOBIAN_FREE, IOPT_SWITCHING, IOPT_REST_ACTIVE = 0, 1, 2, 3
 IOPT_RESIST, IOPT_U2, IOPT_LEFT, IOPT_RIGHT, IOPT_CUTOFF = 4, 5, 6, 7, 8
-IOPT_SIZE = 9
+IOPT_WET_DRY = 9
+IOPT_SIZE = 10
 # Float options.
 FOPT_DX, FOPT_H_DRY, FOPT_H_MIN, FOPT_IN_LH, FOPT_IN_LM, FOPT_IN_RH, FOPT_IN_RM = range(7)
 FOPT_WENO_EPS, FOPT_ROUNDING, FOPT_CFL_LIMIT = 7, 8, 9
@@ -116,6 +117,40 @@ def reconstruct(w, kind, eps, d, c):
 
 
 @njit(cache=True, error_model="numpy")
+def reconstruct_pair(h, m, kind, eps, dh, ch, dm, cm):
+    """`reconstruct` of h and m; the WENO kinds weigh both with the weights of h."""
+    if kind != 5 and kind != 6:
+        quadratic = reconstruct(h, kind, eps, dh, ch)
+        reconstruct(m, kind, eps, dm, cm)
+        return quadratic
+    n = len(h) - 2
+    for i in range(n):
+        a = h[i + 1] - h[i]
+        b = h[i + 2] - h[i + 1]
+        am = m[i + 1] - m[i]
+        bm = m[i + 2] - m[i + 1]
+        if kind == 5:
+            al = 0.5 / (eps + a * a) ** 2
+            ar = 0.5 / (eps + b * b) ** 2
+            dh[i] = (al * a + ar * b) / (al + ar)
+            dm[i] = (al * am + ar * bm) / (al + ar)
+            ch[i] = 0.0
+            cm[i] = 0.0
+        else:
+            second = b - a
+            ic = (13.0 / 3.0) * second * second + 0.25 * (a + b) ** 2
+            al = 0.25 / (eps + a * a) ** 2
+            ar = 0.25 / (eps + b * b) ** 2
+            ac = 0.5 / (eps + ic) ** 2
+            total = al + ar + ac
+            dh[i] = (al * a + ar * b + ac * 0.5 * (a + b)) / total
+            ch[i] = ac / total * second
+            dm[i] = (al * am + ar * bm + ac * 0.5 * (am + bm)) / total
+            cm[i] = ac / total * (bm - am)
+    return kind == 6
+
+
+@njit(cache=True, error_model="numpy")
 def slopes(w, kind, eps):
     """The slope part of `reconstruct` as a new array (length L-2)."""
     n = len(w) - 2
@@ -128,7 +163,8 @@ def slopes(w, kind, eps):
 @njit(cache=True, error_model="numpy")
 def _ghosts(w, out, parity, kind_left, kind_right, in_left, in_right, sign):
     n = len(w)
-    out[2:n + 2] = w
+    for i in range(n):
+        out[i + 2] = w[i]
     for side in range(2):
         kind = kind_left if side == 0 else kind_right
         c0 = w[0] if side == 0 else w[n - 1]
@@ -154,7 +190,13 @@ def _ghosts(w, out, parity, kind_left, kind_right, in_left, in_right, sign):
 
 @njit(cache=True, error_model="numpy")
 def pad(h, m, parity, iopt, fopt):
-    """Two ghost cells on each side of h and m for the boundary kinds."""
+    """Two ghost cells on each side of h and m for the boundary kinds.
+
+    An open end (`free`, `outflow`) lets material leave and nothing enter
+    (docs/numerics.md, "Boundaries"): its ghosts carry the extrapolated
+    thickness moving with the boundary cell's velocity while that points out of
+    the domain, are at rest while it is 0, and are dry while it points in.
+    """
     n = len(h)
     hp = np.empty(n + 4)
     mp = np.empty(n + 4)
@@ -162,18 +204,28 @@ def pad(h, m, parity, iopt, fopt):
     _ghosts(h, hp, parity, kl, kr, fopt[FOPT_IN_LH], fopt[FOPT_IN_RH], 1.0)
     _ghosts(m, mp, parity, kl, kr, fopt[FOPT_IN_LM], fopt[FOPT_IN_RM], -1.0)
     h_dry = fopt[FOPT_H_DRY]
-    # Outflow: h extrapolated (82), but never below 0; the ghosts move with the
-    # boundary cell's velocity, so a thinning tail cannot leave a ghost with
-    # momentum and no mass.
-    if kl == _OUTFLOW:
-        for i in (0, 1):
-            hp[i] = max(hp[i], 0.0)
-            mp[i] = hp[i] * _velocity(hp[2], mp[2], h_dry)
-    if kr == _OUTFLOW:
-        for i in (n + 3, n + 2):
-            hp[i] = max(hp[i], 0.0)
-            mp[i] = hp[i] * _velocity(hp[n + 1], mp[n + 1], h_dry)
+    if kl == _FREE or kl == _OUTFLOW:
+        _open_ghosts(hp, mp, 2, 1, 0, -1.0, h_dry)
+    if kr == _FREE or kr == _OUTFLOW:
+        _open_ghosts(hp, mp, n + 1, n + 2, n + 3, 1.0, h_dry)
     return hp, mp
+
+
+@njit(cache=True, error_model="numpy")
+def _open_ghosts(hp, mp, edge, g0, g1, normal, h_dry):
+    """Ghosts g0, g1 of an open end next to the boundary cell `edge` (outward normal +-1).
+
+    h extrapolated (82) is never below 0, and the ghosts move with the boundary
+    cell's velocity, so a thinning tail cannot leave a ghost with momentum and no
+    mass; material moving into the domain has nothing behind it outside.
+    """
+    u = _velocity(hp[edge], mp[edge], h_dry)
+    for g in (g0, g1):
+        if u * normal < 0.0:
+            hp[g] = 0.0
+        else:
+            hp[g] = max(hp[g], 0.0)
+        mp[g] = hp[g] * u
 
 
 # The loops below are kept short, one concern each, with the options tested
@@ -206,6 +258,61 @@ def _choose_beta(dh, dm, u, mc, b_act, b_pass, rest_active, rounding):
 
 
 @njit(cache=True, error_model="numpy")
+def _held(a, b, limit):
+    """True if some trial between a and b lies within [-limit, limit]."""
+    return min(a, b) <= limit and max(a, b) >= -limit
+
+
+@njit(cache=True, error_model="numpy")
+def _mirror_slopes(dh, dm, ch, cm, ghost, image, centred):
+    """Slopes of a wall ghost from those of its mirror image (h even, m odd).
+
+    `centred` >= 0 is a cell centred on the wall (parity 1): h is even about
+    its centre, so its slope of h and curvature of m are 0.
+    """
+    dh[ghost] = -dh[image]
+    dm[ghost] = dm[image]
+    ch[ghost] = ch[image]
+    cm[ghost] = -cm[image]
+    if centred >= 0:
+        dh[centred] = 0.0
+        cm[centred] = 0.0
+
+
+@njit(cache=True, error_model="numpy")
+def _positive(h, d, c, quadratic):
+    """True if R(y) = h - c/12 + d y + c y^2 is >= 0 on the whole cell |y| <= 1/2."""
+    if not quadratic or c == 0.0:
+        return abs(d) <= 2.0 * h
+    lo = min(h + c / 6.0 - 0.5 * d, h + c / 6.0 + 0.5 * d)
+    if c > 0.0:
+        y = -0.5 * d / c
+        if abs(y) < 0.5:
+            lo = min(lo, h - c / 12.0 - 0.25 * d * d / c)
+    return min(lo, h - c / 12.0) >= 0.0 if c > 0.0 else lo >= 0.0
+
+
+@njit(cache=True, error_model="numpy")
+def _wet_dry(h, m, dh, dm, ch, cm, quadratic, h_wet, h_dry):
+    """Positivity-preserving reconstruction at dry fronts, with the velocity tied to h.
+
+    Where the reconstruction of h would go negative somewhere in the cell, or the
+    cell is thinner than h_wet, h is reconstructed linearly with its slope limited
+    to |dh| <= 2 h and m as u_j h(x): the velocity is constant in the cell, so the
+    halves and every point value carry the cell's own velocity (docs/numerics.md).
+    """
+    for i in range(len(h)):
+        if h[i] < h_wet or not _positive(h[i], dh[i], ch[i], quadratic):
+            lim = 2.0 * h[i]
+            d = min(max(dh[i], -lim), lim)
+            u = _velocity(h[i], m[i], h_dry)
+            dh[i] = d
+            dm[i] = u * d
+            ch[i] = 0.0
+            cm[i] = 0.0
+
+
+@njit(cache=True, error_model="numpy")
 def predict(hp, mp, dh, dm, ch, cm, quadratic, rest, has_rest, parity, coef, iopt, fopt, dt):
     """Half-step predictor (44)-(48) on the padded cells 1 .. n+2.
 
@@ -222,6 +329,17 @@ def predict(hp, mp, dh, dm, ch, cm, quadratic, rest, has_rest, parity, coef, iop
     drive, resist, resist_u2 = coef[CENTRE, DRIVE], coef[CENTRE, RESIST], coef[CENTRE, RESIST_U2]
     h = hp[1:L + 1]
     m = mp[1:L + 1]
+    if parity == 0:
+        # h is not mirror-symmetric at a wall (a pile against it rises to it):
+        # the cell next to the wall takes its one-sided slope, not the mirror's 0.
+        if iopt[IOPT_LEFT] == _WALL:
+            dh[1] = h[2] - h[1]
+            ch[1] = 0.0
+        if iopt[IOPT_RIGHT] == _WALL:
+            dh[n] = h[n] - h[n - 1]
+            ch[n] = 0.0
+    if iopt[IOPT_WET_DRY] != 0:
+        _wet_dry(h, m, dh, dm, ch, cm, quadratic, fopt[FOPT_H_MIN], h_dry)
     # The slope guard keeps the reconstructed h >= 0 in every cell.
     for i in range(L):
         lim = 2.0 * h[i]
@@ -232,6 +350,12 @@ def predict(hp, mp, dh, dm, ch, cm, quadratic, rest, has_rest, parity, coef, iop
             if not np.isnan(rest[i - 1]):
                 dh[i] = rest[i - 1]
                 ch[i] = 0.0
+    # A wall's ghosts mirror the slopes their cells ended up with, so the cell
+    # formed across the wall is symmetric and nothing crosses it.
+    if iopt[IOPT_LEFT] == _WALL:
+        _mirror_slopes(dh, dm, ch, cm, 0, 1 + parity, 1 if parity == 1 else -1)
+    if iopt[IOPT_RIGHT] == _WALL:
+        _mirror_slopes(dh, dm, ch, cm, n + 1, n - parity, n if parity == 1 else -1)
     # Point values at the centres: the cell averages unless R_j is quadratic.
     hc, mc = h, m
     if quadratic:
@@ -248,7 +372,10 @@ def predict(hp, mp, dh, dm, ch, cm, quadratic, rest, has_rest, parity, coef, iop
     if switching:
         beta = _choose_beta(dh, dm, u, mc, b_act, b_pass, iopt[IOPT_REST_ACTIVE] != 0,
                             fopt[FOPT_ROUNDING])
-        dbeta = np.where(beta == b_act, dbeta, coef[CENTRE, DBETA_PASS])
+        dbeta = coef[CENTRE, DBETA_PASS].copy()
+        for i in range(L):
+            if beta[i] == b_act[i]:
+                dbeta[i] = coef[CENTRE, DBETA_ACT, i]
     hs = np.empty(L)
     ms = np.empty(L)
     if iopt[IOPT_JACOBIAN_FREE] != 0:
@@ -277,6 +404,17 @@ def predict(hp, mp, dh, dm, ch, cm, quadratic, rest, has_rest, parity, coef, iop
         else:
             for i in range(L):
                 ms[i] = _friction(ms[i], 0.5 * dt * hc[i] * resist[i])
+        if switching:
+            # Material at rest stays at rest if any K between K_act and K_pass
+            # lets friction hold it (docs/rest.md).
+            dact, dpass = coef[CENTRE, DBETA_ACT], coef[CENTRE, DBETA_PASS]
+            for i in range(L):
+                if mc[i] == 0.0 and ms[i] != 0.0:
+                    source = hc[i] * drive[i]
+                    t_act = source - (b_act[i] * hc[i] * dh[i] / dx + 0.5 * hc[i] * hc[i] * dact[i])
+                    t_pass = source - (b_pass[i] * hc[i] * dh[i] / dx + 0.5 * hc[i] * hc[i] * dpass[i])
+                    if _held(t_act, t_pass, hc[i] * resist[i]):
+                        ms[i] = 0.0
     # Walls: the predicted ghost state mirrors the inner one (gravity does not
     # mirror by itself), so no mass crosses the wall; a staggered cell centred on
     # a wall has no mass flux at its centre.
@@ -284,11 +422,26 @@ def predict(hp, mp, dh, dm, ch, cm, quadratic, rest, has_rest, parity, coef, iop
         hs[0], ms[0] = hs[1 + parity], -ms[1 + parity]
         if parity == 1:
             ms[1] = 0.0
+            if iopt[IOPT_WET_DRY] != 0:
+                hs[1] = max(hs[1] + _wall_value(hc[1], hc[2]) - hc[1], 0.0)
     if iopt[IOPT_RIGHT] == _WALL:
         hs[n + 1], ms[n + 1] = hs[n - parity], -ms[n - parity]
         if parity == 1:
             ms[n] = 0.0
+            if iopt[IOPT_WET_DRY] != 0:
+                hs[n] = max(hs[n] + _wall_value(hc[n], hc[n - 1]) - hc[n], 0.0)
     return beta, hs, ms
+
+
+@njit(cache=True, error_model="numpy")
+def _wall_value(a, b):
+    """h at a wall from the average a of the cell centred on it and b of its neighbour.
+
+    The mirrored cell holds a kink, so its average is h at a quarter cell from
+    the wall, not at the wall: the linear profile through both averages gives
+    (4 a - b)/3, kept in [0, 2 a] so the half cell stays >= 0.
+    """
+    return min(max((4.0 * a - b) / 3.0, 0.0), 2.0 * a)
 
 
 @njit(cache=True, error_model="numpy")
@@ -477,6 +630,18 @@ def correct(h, dh, dm, ch, cm, quadratic, beta, hs, ms, content, m_content, pari
         else:
             for k in range(count):
                 m_new[k] = _friction(m_new[k], half * (hq1[k] * resist_r[k] + hq2[k] * resist_l[k]))
+        if iopt[IOPT_SWITCHING] != 0:
+            b_act = coef[CENTRE, BETA_ACT]
+            act_a, act_b, pass_a, pass_b = b_act[A], b_act[B], b_pass[A], b_pass[B]
+            hs_a, hs_b = hs[A], hs[B]
+            for k in range(count):
+                if m_new[k] != 0.0 and m_content[k] == 0.0 and ms_a[k] == 0.0 and ms_b[k] == 0.0:
+                    source = half * (hq1[k] * drive_r[k] + hq2[k] * drive_l[k])
+                    p_act = lam * 0.5 * (act_b[k] * hs_b[k] * hs_b[k] - act_a[k] * hs_a[k] * hs_a[k])
+                    p_pass = lam * 0.5 * (pass_b[k] * hs_b[k] * hs_b[k] - pass_a[k] * hs_a[k] * hs_a[k])
+                    limit = half * (hq1[k] * resist_r[k] + hq2[k] * resist_l[k])
+                    if _held(source - p_act, source - p_pass, limit):
+                        m_new[k] = 0.0
     # Near a dry front the momentum average is not tied to the tiny mass left:
     # bound the new velocity by the parents' largest wave speed.
     speed = np.empty(L)
@@ -491,6 +656,13 @@ def correct(h, dh, dm, ch, cm, quadratic, beta, hs, ms, content, m_content, pari
             m_new[0] = 0.0
         if iopt[IOPT_RIGHT] == _WALL:
             m_new[count - 1] = 0.0
+    elif iopt[IOPT_WET_DRY] != 0:
+        # The cells next to a wall: the wall takes any momentum into it (a
+        # one-sided constraint, docs/numerics.md), so a pile against it can stop.
+        if iopt[IOPT_LEFT] == _WALL:
+            m_new[0] = max(m_new[0], 0.0)
+        if iopt[IOPT_RIGHT] == _WALL:
+            m_new[count - 1] = min(m_new[count - 1], 0.0)
     # Resting split (docs/rest.md, SPEC 6.4): a cell formed without any flux remembers the
     # slope that splits it back into the halves it was made of.
     h_a, h_b = h[A], h[B]
@@ -539,8 +711,11 @@ def substep(h, m, parity, rest, has_rest, coef, iopt, fopt, dt):
     ch = np.empty(L)
     dm = np.empty(L)
     cm = np.empty(L)
-    quadratic = reconstruct(hp, kind, eps, dh, ch)
-    reconstruct(mp, kind, eps, dm, cm)
+    if iopt[IOPT_WET_DRY] != 0:
+        quadratic = reconstruct_pair(hp, mp, kind, eps, dh, ch, dm, cm)
+    else:
+        quadratic = reconstruct(hp, kind, eps, dh, ch)
+        reconstruct(mp, kind, eps, dm, cm)
     hh = hp[1:L + 1]
     mm = mp[1:L + 1]
     beta, hs, ms = predict(hp, mp, dh, dm, ch, cm, quadratic, rest, has_rest, parity, coef, iopt,
@@ -569,6 +744,44 @@ def max_speed(h, m, coef, switching, h_dry):
 
 
 @njit(cache=True, error_model="numpy")
+def no_entry(h, m, rest, left, right, iopt, fopt):
+    """Take back what entered through an open end over a pair of substeps.
+
+    The staggered closure of a `free` or `outflow` end can return a little more
+    than left through it (the extrapolated ghost's share); that mass never
+    crossed the boundary, so it is taken out of the cells next to it, velocity
+    kept, and the end's budget term is set to what remains (<= 0).  h, m and
+    rest (NaN where a cell is not at rest) are parity-0 arrays, changed in
+    place.  Returns the corrected (left, right).
+    """
+    dx = fopt[FOPT_DX]
+    n = len(h)
+    for side in range(2):
+        kind = iopt[IOPT_LEFT] if side == 0 else iopt[IOPT_RIGHT]
+        amount = left if side == 0 else right
+        if not (kind == _FREE or kind == _OUTFLOW) or not amount > 0.0:
+            continue
+        excess = amount / dx
+        for k in range(n):
+            j = k if side == 0 else n - 1 - k
+            if excess <= 0.0:
+                break
+            take = min(excess, h[j])
+            if take > 0.0:
+                keep = (h[j] - take) / h[j]
+                h[j] = h[j] - take
+                m[j] = m[j] * keep
+                excess -= take
+                if len(rest) == n:
+                    rest[j] = np.nan
+        if side == 0:
+            left = excess * dx
+        else:
+            right = excess * dx
+    return left, right
+
+
+@njit(cache=True, error_model="numpy")
 def step(h, m, rest, has_rest, coef0, coef1, iopt, fopt, dt):
     """The pair of substeps of one `Noc` step of length dt (from parity 0 to 0).
 
@@ -577,9 +790,11 @@ def step(h, m, rest, has_rest, coef0, coef1, iopt, fopt, dt):
     then the largest wave speed after the first half step.
     """
     half = 0.5 * dt
-    h1, m1, r1, any1, l1, g1 = substep(h, m, 0, rest, has_rest, coef0, iopt, fopt, half)
+    even, odd = 0, 1
+    h1, m1, r1, any1, l1, g1 = substep(h, m, even, rest, has_rest, coef0, iopt, fopt, half)
     speed = max_speed(h1, m1, coef1, iopt[IOPT_SWITCHING] != 0, fopt[FOPT_H_DRY])
     if half * speed / fopt[FOPT_DX] > fopt[FOPT_CFL_LIMIT]:
         return 1, h1, m1, r1, any1, l1, g1, speed
-    h2, m2, r2, any2, l2, g2 = substep(h1, m1, 1, r1, any1, coef1, iopt, fopt, half)
-    return 0, h2, m2, r2, any2, l1 + l2, g1 + g2, speed
+    h2, m2, r2, any2, l2, g2 = substep(h1, m1, odd, r1, any1, coef1, iopt, fopt, half)
+    left, right = no_entry(h2, m2, r2, l1 + l2, g1 + g2, iopt, fopt)
+    return 0, h2, m2, r2, any2, left, right, speed

@@ -186,6 +186,7 @@ class Noc(Backend):
         iopt[k.IOPT_RIGHT] = k.SIDE[self.problem.right]
         # noc-ft has no vacuum option: its margins are tracked.
         iopt[k.IOPT_CUTOFF] = o.get("vacuum", "tracked") == "cut-off"
+        iopt[k.IOPT_WET_DRY] = o.get("vacuum", "tracked") != "tracked"
         fopt = np.zeros(k.FOPT_SIZE)
         fopt[k.FOPT_DX], fopt[k.FOPT_H_DRY], fopt[k.FOPT_H_MIN] = self.dx, self.h_dry, self.h_min
         (fopt[k.FOPT_IN_LH], fopt[k.FOPT_IN_LM]), (fopt[k.FOPT_IN_RH], fopt[k.FOPT_IN_RM]) = (
@@ -254,7 +255,7 @@ class Noc(Backend):
             speed = self._max_speed(mid)
             if half * speed / self.dx > CFL_LIMIT:
                 raise self._rejected(half, speed)
-            return self._substep(mid, half)
+            return self._no_entry(state, self._substep(mid, half))
         rest = state.rest
         status, h, m, rest, any_rest, left, right, speed = self._k.step(
             state.h, state.m, self._no_rest if rest is None else rest, rest is not None,
@@ -263,6 +264,18 @@ class Noc(Backend):
             raise self._rejected(0.5 * dt, speed)
         return NocState(h, m, 0, state.inflow_left + left, state.inflow_right + right,
                         rest if any_rest else None)
+
+    def _no_entry(self, old, new):
+        """`kernels.no_entry` on the pair of substeps from `old` to `new` (hook path)."""
+        left, right = new.inflow_left - old.inflow_left, new.inflow_right - old.inflow_right
+        if not (left > 0.0 or right > 0.0):
+            return new
+        h, m = new.h.copy(), new.m.copy()
+        rest = new.rest.copy() if new.rest is not None else self._no_rest
+        left, right = self._k.no_entry(h, m, rest, left, right, self._iopt, self._fopt)
+        return replace(new, h=h, m=m, inflow_left=old.inflow_left + left,
+                       inflow_right=old.inflow_right + right,
+                       rest=rest if new.rest is not None else None)
 
     def _rejected(self, half, speed):
         return StepRejected(
@@ -319,8 +332,11 @@ class Noc(Backend):
         n = len(hp) - 2
         dh, ch, dm, cm = (np.empty(n) for _ in range(4))
         kind, eps = self._iopt[self._k.IOPT_RECON], WENO_EPS
-        quadratic = self._k.reconstruct(hp, kind, eps, dh, ch)
-        self._k.reconstruct(mp, kind, eps, dm, cm)
+        if self._iopt[self._k.IOPT_WET_DRY]:
+            quadratic = self._k.reconstruct_pair(hp, mp, kind, eps, dh, ch, dm, cm)
+        else:
+            quadratic = self._k.reconstruct(hp, kind, eps, dh, ch)
+            self._k.reconstruct(mp, kind, eps, dm, cm)
         return (dh, dm, ch, cm) if quadratic else (dh, dm, None, None)
 
     def _predict(self, state, dt):
