@@ -300,9 +300,12 @@ def _wet_dry(h, m, dh, dm, ch, cm, quadratic, h_wet, h_dry):
     cell is thinner than h_wet, h is reconstructed linearly with its slope limited
     to |dh| <= 2 h and m as u_j h(x): the velocity is constant in the cell, so the
     halves and every point value carry the cell's own velocity (docs/numerics.md).
+    Returns where it did so.
     """
+    near = np.zeros(len(h), np.bool_)
     for i in range(len(h)):
         if h[i] < h_wet or not _positive(h[i], dh[i], ch[i], quadratic):
+            near[i] = True
             lim = 2.0 * h[i]
             d = min(max(dh[i], -lim), lim)
             u = _velocity(h[i], m[i], h_dry)
@@ -310,6 +313,7 @@ def _wet_dry(h, m, dh, dm, ch, cm, quadratic, h_wet, h_dry):
             dm[i] = u * d
             ch[i] = 0.0
             cm[i] = 0.0
+    return near
 
 
 @njit(cache=True, error_model="numpy")
@@ -338,8 +342,11 @@ def predict(hp, mp, dh, dm, ch, cm, quadratic, rest, has_rest, parity, coef, iop
         if iopt[IOPT_RIGHT] == _WALL:
             dh[n] = h[n] - h[n - 1]
             ch[n] = 0.0
-    if iopt[IOPT_WET_DRY] != 0:
-        _wet_dry(h, m, dh, dm, ch, cm, quadratic, fopt[FOPT_H_MIN], h_dry)
+    wet_dry = iopt[IOPT_WET_DRY] != 0
+    if wet_dry:
+        near = _wet_dry(h, m, dh, dm, ch, cm, quadratic, fopt[FOPT_H_MIN], h_dry)
+    else:
+        near = np.zeros(L, np.bool_)
     # The slope guard keeps the reconstructed h >= 0 in every cell.
     for i in range(L):
         lim = 2.0 * h[i]
@@ -390,6 +397,15 @@ def predict(hp, mp, dh, dm, ch, cm, quadratic, rest, has_rest, parity, coef, iop
         for i in range(L):
             hs[i] = max(hc[i] + 0.5 * dt * (-sh[i] / dx), 0.0)
             ms[i] = mc[i] + 0.5 * dt * (-sm[i] / dx + hc[i] * drive[i])
+        if wet_dry:
+            # Near a dry front the flux slopes of (48) are not tied to the
+            # reconstruction of h: take the Jacobian form (47) with it.
+            for i in range(L):
+                if near[i]:
+                    hs[i] = max(hc[i] + 0.5 * dt * (-dm[i] / dx), 0.0)
+                    mt = -((beta[i] * hc[i] - u[i] * u[i]) * dh[i] + 2.0 * u[i] * dm[i]) / dx
+                    mt = mt - 0.5 * hc[i] * hc[i] * dbeta[i]
+                    ms[i] = mc[i] + 0.5 * dt * (mt + hc[i] * drive[i])
     else:
         for i in range(L):
             hs[i] = max(hc[i] + 0.5 * dt * (-dm[i] / dx), 0.0)
@@ -406,7 +422,7 @@ def predict(hp, mp, dh, dm, ch, cm, quadratic, rest, has_rest, parity, coef, iop
                 ms[i] = _friction(ms[i], 0.5 * dt * hc[i] * resist[i])
         if switching:
             # Material at rest stays at rest if any K between K_act and K_pass
-            # lets friction hold it (docs/rest.md).
+            # lets friction hold it (docs/numerics.md, "Rest at walls").
             dact, dpass = coef[CENTRE, DBETA_ACT], coef[CENTRE, DBETA_PASS]
             for i in range(L):
                 if mc[i] == 0.0 and ms[i] != 0.0:
@@ -560,6 +576,7 @@ def correct(h, dh, dm, ch, cm, quadratic, beta, hs, ms, content, m_content, pari
     # (flux_a) and to its left (flux_b).
     flux_a = np.empty(L)
     flux_b = np.empty(L)
+    chosen_active = np.empty(count, np.bool_)
     if iopt[IOPT_SWITCHING] != 0:
         # One K per new cell from sign(u_b - u_a), used for both its fluxes (SPEC 6.4).
         b_act = coef[CENTRE, BETA_ACT]
@@ -574,6 +591,7 @@ def correct(h, dh, dm, ch, cm, quadratic, beta, hs, ms, content, m_content, pari
             if abs(du) <= rounding * (abs(us_a[k]) + abs(us_b[k])):
                 du = 0.0
             active = True if du > 0.0 else (False if du < 0.0 else rest_active)
+            chosen_active[k] = active
             ka = act_a[k] if active else pass_a[k]
             kb = act_b[k] if active else pass_b[k]
             out_a[k] = ms_a[k] * us_a[k] * fa_[k] + ka * (0.5 * hs_a[k] * hs_a[k])
@@ -608,6 +626,8 @@ def correct(h, dh, dm, ch, cm, quadratic, beta, hs, ms, content, m_content, pari
     if iopt[IOPT_RESIST] != 0:
         resist_r, resist_l = coef[RIGHT, RESIST][A], coef[LEFT, RESIST][B]
         u2_r, u2_l = coef[RIGHT, RESIST_U2][A], coef[LEFT, RESIST_U2][B]
+        m_trial = m_new.copy()
+        limit = np.empty(count)
         if has_u2:   # the limit grows with u^2 at the quarter points
             dm_a, dm_b = dm[A], dm[B]
             mq1 = np.empty(count)
@@ -626,27 +646,35 @@ def correct(h, dh, dm, ch, cm, quadratic, beta, hs, ms, content, m_content, pari
                 v1, v2 = _velocity(q1, mq1[k], h_dry), _velocity(q2, mq2[k], h_dry)
                 r1 = max(resist_r[k] + u2_r[k] * v1 * v1, 0.0)
                 r2 = max(resist_l[k] + u2_l[k] * v2 * v2, 0.0)
-                m_new[k] = _friction(m_new[k], half * (q1 * r1 + q2 * r2))
+                limit[k] = half * (q1 * r1 + q2 * r2)
+                m_new[k] = _friction(m_new[k], limit[k])
         else:
             for k in range(count):
-                m_new[k] = _friction(m_new[k], half * (hq1[k] * resist_r[k] + hq2[k] * resist_l[k]))
+                limit[k] = half * (hq1[k] * resist_r[k] + hq2[k] * resist_l[k])
+                m_new[k] = _friction(m_new[k], limit[k])
         if iopt[IOPT_SWITCHING] != 0:
+            # A cell stops if friction can stop it with any K between K_act and
+            # K_pass (docs/numerics.md, "Rest at walls"): the trial momentum is
+            # affine in the K of the cell, so its two ends decide.
             b_act = coef[CENTRE, BETA_ACT]
             act_a, act_b, pass_a, pass_b = b_act[A], b_act[B], b_pass[A], b_pass[B]
             hs_a, hs_b = hs[A], hs[B]
             for k in range(count):
-                if m_new[k] != 0.0 and m_content[k] == 0.0 and ms_a[k] == 0.0 and ms_b[k] == 0.0:
-                    source = half * (hq1[k] * drive_r[k] + hq2[k] * drive_l[k])
-                    p_act = lam * 0.5 * (act_b[k] * hs_b[k] * hs_b[k] - act_a[k] * hs_a[k] * hs_a[k])
-                    p_pass = lam * 0.5 * (pass_b[k] * hs_b[k] * hs_b[k] - pass_a[k] * hs_a[k] * hs_a[k])
-                    limit = half * (hq1[k] * resist_r[k] + hq2[k] * resist_l[k])
-                    if _held(source - p_act, source - p_pass, limit):
+                if m_new[k] != 0.0:
+                    pa, pb = 0.5 * hs_a[k] * hs_a[k], 0.5 * hs_b[k] * hs_b[k]
+                    ka = act_a[k] if chosen_active[k] else pass_a[k]
+                    kb = act_b[k] if chosen_active[k] else pass_b[k]
+                    t_act = m_trial[k] - lam * ((act_b[k] - kb) * pb - (act_a[k] - ka) * pa)
+                    t_pass = m_trial[k] - lam * ((pass_b[k] - kb) * pb - (pass_a[k] - ka) * pa)
+                    if _held(t_act, t_pass, limit[k]):
                         m_new[k] = 0.0
     # Near a dry front the momentum average is not tied to the tiny mass left:
-    # bound the new velocity by the parents' largest wave speed.
+    # bound the new velocity by the parents' largest wave speed (with the
+    # velocity-consistent reconstruction: by their dry-bed front speed |u| + 2c).
+    c_factor = 2.0 if iopt[IOPT_WET_DRY] != 0 else 1.0
     speed = np.empty(L)
     for i in range(L):
-        speed[i] = abs(us[i]) + np.sqrt(max(beta[i], b_pass[i]) * hs[i])
+        speed[i] = abs(us[i]) + c_factor * np.sqrt(max(beta[i], b_pass[i]) * hs[i])
     sp_a, sp_b = speed[A], speed[B]
     for k in range(count):
         ub = max(sp_a[k], sp_b[k])

@@ -23,6 +23,9 @@ __all__ = ["Noc", "NocState", "margins_by_threshold"]
 CFL_LIMIT = 0.5
 #: Relative size below which a velocity difference is taken as zero (choice of K).
 _ROUNDING = 1e-10
+#: Mass through a wall or into an open end, relative to the mass, that counts as a
+#: crossing (the budget is exact to rounding, about 1e-16 per step).
+_CROSSING = 1e-10
 
 
 @dataclass(frozen=True)
@@ -167,6 +170,7 @@ class Noc(Backend):
         self._coef = [self._point_sets(parity) for parity in (0, 1)]
         h0, m0 = p.initial.cell_averages(p.edges)
         self._inflow = {"left": (h0[0], m0[0]), "right": (h0[-1], m0[-1])}
+        self._mass_scale = float(np.sum(np.abs(h0))) * self.dx
         self._compile_options()
 
     def _compile_options(self):
@@ -305,6 +309,27 @@ class Noc(Backend):
                 f"(x = {x:.6g})",
                 time=t, where=f"cell {j}, x = {x:.6g}",
             )
+        self._check_crossings(state, t)
+
+    def _check_crossings(self, state, t):
+        """The boundary rule (docs/numerics.md): nothing crosses a wall, nothing enters an open end.
+
+        The budget terms are exact to rounding, so anything above a rounding-level
+        tolerance is a defect of the scheme, reported as a failure, never kept quietly.
+        """
+        p = self.problem
+        scale = max(self._mass_scale, float(np.sum(np.abs(state.h))) * self.dx)
+        for side, amount, x in (("left", state.inflow_left, p.x_min), ("right", state.inflow_right, p.x_max)):
+            kind = getattr(p, side)
+            if kind == "wall" and abs(amount) > _CROSSING * scale:
+                what = "entered" if amount > 0 else "left"
+                raise SimulationFailed(
+                    f"mass {amount:+.3g} crossed the wall at x = {x:.6g} by t = {t:.6g} ({what}); a wall is "
+                    f"impermeable", time=t, where=f"{side} boundary, x = {x:.6g}")
+            if kind in ("free", "outflow") and amount > _CROSSING * scale:
+                raise SimulationFailed(
+                    f"mass {amount:.3g} entered through the {kind} end at x = {x:.6g} by t = {t:.6g}; an open "
+                    f"end lets material leave, never enter", time=t, where=f"{side} boundary, x = {x:.6g}")
 
     # -- the scheme ----------------------------------------------------------------
     def _max_speed(self, state):
