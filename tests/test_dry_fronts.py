@@ -1,0 +1,206 @@
+"""noc at dry fronts (docs/numerics.md, "Vacuum, positivity and the wet/dry front").
+
+Ritter's and Stoker's dam breaks against their exact solutions, the Table I cap with
+every reconstruction, and the time step a captured front may take.  The figures named
+"before" were measured at commit d6d3630, before the wet/dry treatment.
+"""
+
+import math
+
+import numpy as np
+import pytest
+from scipy.optimize import brentq
+
+import avaflow1d
+from avaflow1d.exact import exact_solution
+from avaflow1d.scene import load_scene, load_scene_dict
+from conftest import CONFIGS
+
+G = 9.81
+H0 = 10.0
+C0 = math.sqrt(G * H0)
+T = 20.0
+RECONSTRUCTIONS = ("minmod", "mc", "vanleer", "superbee", "central", "weno2", "weno3", "central3")
+
+
+def dam_break(cells, reconstruction, right_h=0.0):
+    """Flat, frictionless, K = 1, h0 = 10 m at rest for x < 0 onto right_h, on [-500, 1500] m."""
+    doc = {
+        "scene": {"title": "dam break", "units": "physical"},
+        "domain": {"x_min": "-500 m", "x_max": "1500 m", "cells": cells},
+        "topography": {"kind": "plane", "inclination": "0 deg"},
+        "material": {"basal_friction": "0 deg", "internal_friction": "0 deg"},
+        "release": {"kind": "riemann", "position": "0 m", "left_h": f"{H0} m", "left_u": "0 m/s",
+                    "right_h": f"{right_h} m", "right_u": "0 m/s"},
+        "boundaries": {"left": "wall", "right": "wall"},
+        "solver": {"name": "noc", "cfl": 0.4, "reconstruction": reconstruction},
+        "output": {"times": ["0 s", f"{T} s"]},
+    }
+    scene = load_scene_dict(doc)
+    return scene, avaflow1d.run(scene)
+
+
+def ritter_h(x, t):
+    """Ritter's solution: h = (2 c0 - x/t)^2 / (9 g) on the fan, h0 behind, 0 ahead."""
+    xi = np.asarray(x) / t
+    fan = (2.0 * C0 - xi) ** 2 / (9.0 * G)
+    return np.where(xi < -C0, H0, np.where(xi > 2.0 * C0, 0.0, fan))
+
+
+def ritter_averages(edges, t, points=64):
+    """Exact cell averages of Ritter's h (Gauss-Legendre in each cell)."""
+    y, w = np.polynomial.legendre.leggauss(points)
+    a, b = edges[:-1, None], edges[1:, None]
+    x = 0.5 * (a + b) + 0.5 * (b - a) * y[None, :]
+    return (ritter_h(x, t) * w).sum(axis=1) / 2.0
+
+
+def assert_budget(ds):
+    budget = ds.mass - ds.mass[0] - ds.mass_inflow_left - ds.mass_inflow_right
+    assert np.all(np.abs(budget.values) <= 1e-12 * float(ds.mass[0]))
+    assert float(ds.h.min()) >= 0.0
+
+
+#: The exact 1e-3 m contour at t = 20 s: 2 c0 t - 3 sqrt(g 1e-3) t from the dam.
+CONTOUR = 2.0 * C0 * T - 3.0 * math.sqrt(G * 1e-3) * T
+
+#: Ritter at t = 20 s, before: distance [m] of the centre of the last cell with
+#: h > 1e-3 m behind CONTOUR, and the relative L1 error of h against exact cell
+#: averages.  (The issue quotes 10.5 m and 5.5 m at 6400 cells; the centre of the last
+#: cell gives 10.71 m and 5.71 m, h crossing 1e-3 m interpolated between centres 10.51 m
+#: and 5.62 m.)  Now: MC 5.08 m at 6400 cells, the rest unchanged.
+RITTER_BEFORE = {
+    ("minmod", 400): (47.74, 4.46e-3), ("minmod", 1600): (25.87, 1.15e-3), ("minmod", 6400): (10.71, 2.9e-4),
+    ("mc", 400): (42.74, 2.87e-3), ("mc", 1600): (20.87, 7.1e-4), ("mc", 6400): (5.5, 1.8e-4),
+}
+
+
+@pytest.mark.parametrize("reconstruction, cells", sorted(RITTER_BEFORE), ids=lambda v: str(v))
+def test_ritter_front_moves_with_its_material(reconstruction, cells):
+    scene, ds = dam_break(cells, reconstruction)
+    assert_budget(ds)
+    x = scene.domain.centres
+    h = ds.h.sel(time=T).values
+    u = ds.u.sel(time=T).values
+    j = int(np.flatnonzero(h > 1e-3)[-1])
+    lag_limit, l1_limit = RITTER_BEFORE[reconstruction, cells]
+    lag = CONTOUR - x[j]
+    assert 0.0 < lag <= lag_limit, lag
+    # No thin cell faster than the flow: the last cell moves with the fan.
+    exact_u = (2.0 / 3.0) * (C0 + x[j] / T)
+    assert abs(u[j] / exact_u - 1.0) <= 0.1, (u[j], exact_u)
+    # Nothing anywhere outruns the fan's tip (2 c0), beyond the same 10 %.
+    assert float(np.abs(u).max()) <= 1.1 * 2.0 * C0
+    hbar = ritter_averages(scene.domain.edges, T)
+    l1 = np.abs(h - hbar).sum() / hbar.sum()
+    assert l1 <= l1_limit, l1
+
+
+def stoker_state(h0=H0, h_right=1.0, g=G):
+    """Middle state (h_m, u_m) and shock speed of the wet dam break (h0 | h_right at rest).
+
+    u_m = 2 (c0 - sqrt(g h_m)) across the rarefaction and the jump conditions of mass
+    and momentum across the shock into (h_right, 0).
+    """
+    c0 = math.sqrt(g * h0)
+
+    def momentum_jump(hm):
+        um = 2.0 * (c0 - math.sqrt(g * hm))
+        s = hm * um / (hm - h_right)
+        return hm * um * um + 0.5 * g * (hm * hm - h_right * h_right) - s * hm * um
+
+    hm = brentq(momentum_jump, h_right * (1.0 + 1e-12), h0 * (1.0 - 1e-12), xtol=1e-14)
+    um = 2.0 * (c0 - math.sqrt(g * hm))
+    return hm, um, hm * um / (hm - h_right)
+
+
+def test_stoker_exact_state():
+    hm, um, s = stoker_state()
+    assert hm == pytest.approx(3.9617, abs=5e-5)
+    assert um == pytest.approx(7.3408, abs=5e-5)
+    assert s == pytest.approx(9.8193, abs=5e-5)
+
+
+@pytest.mark.parametrize("reconstruction", ["minmod", "mc"])
+def test_stoker_shock_and_middle_state(reconstruction):
+    """Before: shock -0.20 (minmod) and -0.11 cells (MC) off; middle state 1.1e-4 and 3.4e-5."""
+    hm, um, s = stoker_state()
+    scene, ds = dam_break(6400, reconstruction, right_h=1.0)
+    assert_budget(ds)
+    dx, x = scene.domain.dx, scene.domain.centres
+    h = ds.h.sel(time=T).values
+    u = ds.u.sel(time=T).values
+    level = 0.5 * (hm + 1.0)
+    j = int(np.flatnonzero(h > level)[-1])
+    shock = x[j] + (h[j] - level) / (h[j] - h[j + 1]) * dx
+    assert abs(shock - s * T) <= 0.3 * dx, (shock - s * T) / dx
+    # The middle state between the rarefaction's tail and the shock (inner 80 %).
+    a, b = (um - math.sqrt(G * hm)) * T, s * T
+    inside = (x > a + 0.1 * (b - a)) & (x < b - 0.1 * (b - a))
+    assert inside.sum() > 100
+    assert np.max(np.abs(h[inside] / hm - 1.0)) <= 1e-3
+    assert np.max(np.abs(u[inside] / um - 1.0)) <= 1e-3
+
+
+def cap_error(cells, reconstruction):
+    scene = load_scene(CONFIGS / "parabolic_cap.toml", [f"domain.cells={cells}", "output.times=[0.0, 8.0]",
+                                                         f"solver.reconstruction={reconstruction}"])
+    ds = avaflow1d.run(scene)
+    assert_budget(ds)
+    hbar, _ = exact_solution(scene).cell_averages(scene.domain.edges, 8.0)
+    return np.abs(ds.h.sel(time=8.0).values - hbar).sum() / hbar.sum()
+
+
+#: E(84) at t = 8 with 200, 400, 800 cells, before: weno2 1.9e-2, 1.3e-2, 1.5e-2 and weno3
+#: 2.0e-2, 1.4e-2, 1.9e-2 (no convergence), central3 stopped at t = 0.37, 0.05, 0.24
+#: ("time step collapsed"), central 7.4e-3, 2.7e-3, 1.1e-3.  Now: orders 1.01 (minmod,
+#: unchanged) to 1.78 (central3).
+@pytest.mark.parametrize("reconstruction", RECONSTRUCTIONS)
+def test_cap_converges_with_every_reconstruction(reconstruction):
+    errors = [cap_error(n, reconstruction) for n in (200, 400, 800)]
+    assert errors[0] > errors[1] > errors[2], errors
+    order = math.log2(errors[0] / errors[2]) / 2.0
+    assert order >= 1.0, (errors, order)
+
+
+@pytest.fixture(scope="module")
+def fine_caps():
+    """The Table I cap at 1000 and 2000 cells, outputs every time unit."""
+    runs = {}
+    for reconstruction in RECONSTRUCTIONS:
+        for cells in (1000, 2000):
+            scene = load_scene(CONFIGS / "parabolic_cap.toml", [
+                f"domain.cells={cells}", f"solver.reconstruction={reconstruction}"])
+            runs[reconstruction, cells] = (scene, avaflow1d.run(scene, raise_on_failure=False))
+    return runs
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("reconstruction", RECONSTRUCTIONS)
+def test_step_count_grows_as_the_cells(fine_caps, reconstruction):
+    """Before: central 2906 -> 6600 steps (slope 1.18 here, 1.7 from 2000 to 4000),
+    weno3 3372 -> 5996 (0.83), central3 stopped; now 2826 -> 5648 for every one."""
+    runs = [fine_caps[reconstruction, n][1] for n in (1000, 2000)]
+    assert all(ds.attrs["run_status"] == "success" for ds in runs)
+    steps = [ds.attrs["run_steps"] for ds in runs]
+    slope = math.log2(steps[1] / steps[0])
+    assert abs(slope - 1.0) <= 0.1, steps
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("reconstruction", RECONSTRUCTIONS)
+def test_no_thin_cell_outruns_the_cap(fine_caps, reconstruction):
+    """The fastest wet cell moves no faster than the cap's front (+10 %) at every output.
+
+    Before: with central slopes at 4000 cells a cell of h ~ 2e-4 ran at 15.3 ahead of a
+    front moving at 3.7 (t = 4), and it set the time step.
+    """
+    for cells in (1000, 2000):
+        scene, ds = fine_caps[reconstruction, cells]
+        assert ds.attrs["run_status"] == "success"
+        cap = exact_solution(scene)
+        for t in ds.time.values[1:]:
+            h, u = ds.h.sel(time=t).values, ds.u.sel(time=t).values
+            fastest = float(np.abs(u[h > 0.0]).max())
+            front = float(cap.u(np.array([cap.front(t)]), t)[0])
+            assert fastest <= 1.1 * front, (cells, t, fastest, front)
