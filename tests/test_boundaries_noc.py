@@ -148,6 +148,44 @@ def test_a_dam_break_against_a_wall_on_flat_ground_stops_everywhere(reconstructi
     assert np.abs(late.h.values[1] - late.h.values[0]).max() <= 1e-12
 
 
+def reflected_shock(h0=1.0, u0=2.0, g=9.81):
+    """State h_m (at rest) behind the shock a flow (h0, u0) sends back from a wall, and its speed."""
+    from scipy.optimize import brentq
+
+    def momentum(hm):
+        s = -h0 * u0 / (hm - h0)
+        return -s * h0 * u0 - (0.5 * g * hm * hm - h0 * u0 * u0 - 0.5 * g * h0 * h0)
+
+    hm = brentq(momentum, h0 * (1.0 + 1e-9), 10.0 * h0, xtol=1e-14)
+    return hm, -h0 * u0 / (hm - h0)
+
+
+@pytest.mark.parametrize("reconstruction", ["minmod", "mc", "central", "weno3", "central3"])
+def test_a_flow_into_a_wall_reflects_the_exact_shock(reconstruction):
+    """The wall stops what arrives at it (docs/numerics.md), and the shock it sends back is exact:
+    h 1 m, u 2 m/s on flat frictionless ground into a wall at 100 m, t = 10 s."""
+    hm, s = reflected_shock()
+    doc = {"scene": {"units": "physical"}, "domain": {"x_min": "0 m", "x_max": "100 m", "cells": 400},
+           "topography": {"kind": "plane", "inclination": "0 deg"},
+           "material": {"basal_friction": "0 deg", "internal_friction": "0 deg"},
+           "release": {"kind": "riemann", "position": "50 m", "left_h": "1 m", "left_u": "2 m/s",
+                       "right_h": "1 m", "right_u": "2 m/s"},
+           "boundaries": {"left": "inflow", "right": "wall"},
+           "solver": {"name": "noc", "cfl": 0.4, "reconstruction": reconstruction},
+           "output": {"times": ["0 s", "10 s"]}}
+    scene = load_scene_dict(doc)
+    ds = avaflow1d.run(scene)
+    assert budget_error(ds) <= 1e-12 and float(ds.mass_inflow_right[-1]) == 0.0
+    x, dx = scene.domain.centres, scene.domain.dx
+    h, u = ds.h.sel(time=10.0).values, ds.u.sel(time=10.0).values
+    level = 0.5 * (hm + 1.0)
+    j = int(np.flatnonzero(h < level)[-1])
+    shock = x[j] + (level - h[j]) / (h[j + 1] - h[j]) * dx
+    assert abs(shock - (100.0 + 10.0 * s)) <= 0.25 * dx
+    behind = x > 100.0 + 10.0 * s + 5.0
+    assert np.abs(h[behind] / hm - 1.0).max() <= 1e-3 and np.abs(u[behind]).max() <= 1e-3
+
+
 @pytest.mark.parametrize("config", ["runout.toml", "parabolic_cap.toml"])
 def test_central3_runs_the_paper_problems(config):
     """Before: "time step collapsed" at t < 0.4 on both."""

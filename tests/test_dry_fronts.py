@@ -142,6 +142,28 @@ def test_stoker_shock_and_middle_state(reconstruction):
     assert np.max(np.abs(u[inside] / um - 1.0)) <= 1e-3
 
 
+@pytest.mark.parametrize("reconstruction", RECONSTRUCTIONS)
+def test_a_bore_onto_a_thin_wet_bed_runs_at_its_speed(reconstruction):
+    """Stoker with h_r = 1 cm (h_m = 0.6683 m, bore speed 14.911 m/s): the bore within 2 cells.
+
+    Before: with central slopes the bore ran 4.6 cells (400) and 24 cells (1600) ahead
+    (thin cells ahead of it accelerated by m slopes unrelated to h); central3 stopped.
+    Now -1.9 to +0.6 cells for every reconstruction.
+    """
+    hm, um, s = stoker_state(h_right=0.01)
+    assert hm == pytest.approx(0.6683, abs=1e-4) and s == pytest.approx(14.911, abs=1e-3)
+    for cells in (400, 1600):
+        scene, ds = dam_break(cells, reconstruction, right_h=0.01)
+        assert_budget(ds)
+        dx, x = scene.domain.dx, scene.domain.centres
+        h = ds.h.sel(time=T).values
+        level = 0.5 * (hm + 0.01)
+        j = int(np.flatnonzero(h > level)[-1])
+        bore = x[j] + (h[j] - level) / (h[j] - h[j + 1]) * dx
+        assert abs(bore - s * T) <= 2.0 * dx, (cells, (bore - s * T) / dx)
+        assert float(np.abs(ds.u.sel(time=T)).max()) <= 1.1 * um
+
+
 def cap_error(cells, reconstruction):
     scene = load_scene(CONFIGS / "parabolic_cap.toml", [f"domain.cells={cells}", "output.times=[0.0, 8.0]",
                                                          f"solver.reconstruction={reconstruction}"])
