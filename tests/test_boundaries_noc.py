@@ -103,9 +103,9 @@ def wall_piles():
 def test_a_deposit_against_a_downslope_wall_comes_to_rest(wall_piles, reconstruction):
     """From t = 100 s the pile at the wall has u = 0 exactly and h frozen to rounding.
 
-    Before: the cells next to the wall kept 0.02-0.06 m/s into it at every step (mc,
-    central, ...), up to 0.5 m/s with minmod, and h there changed by up to 0.5 m from
-    t = 100 to 200 s; central3 blew up.  What still moves is a thin back edge on the
+    Before: the cells next to the wall kept 0.02-0.09 m/s into it at every step (mc to
+    weno3), up to 0.5 m/s with minmod, and h there changed by up to 0.5 m from t = 100
+    to 200 s; central3 blew up.  What still moves is a thin back edge on the
     35 deg incline, where nothing can rest by itself (zeta > delta; docs/rest.md).
     """
     ds = wall_piles[reconstruction]

@@ -1,13 +1,16 @@
 """Compiled kernels of the staggered NT scheme (SPEC (42)-(47)): the one source.
 
 Every piece of an elementary NT step is one numba function on numpy arrays:
-ghost cells (`pad`), reconstruction (`reconstruct`, `slopes`), the half-step
-predictor (`predict`), the NT averages of the new cells (`new_contents`) and the
-corrector with the draining limiter, the velocity bound, the resting split, the
-boundary budget and the cut-off (`correct`).  `substep` chains them, `step` takes
-the pair of substeps of one `Noc` step; `Noc` calls those (one dispatch per step),
-`NocFt` calls the pieces through its hooks, and the numpy-level functions of
-`avaflow1d.solvers.reconstruct` call `reconstruct`.  There is no second copy.
+ghost cells (`pad`), reconstruction (`reconstruct`, `reconstruct_pair`, `slopes`),
+the half-step predictor with the wet/dry reconstruction (`predict`), the NT
+averages of the new cells (`new_contents`) and the corrector with the draining
+limiter, the velocity bound, the resting split, the boundary budget and the
+cut-off (`correct`).  `substep` chains them, `step` takes the pair of substeps of
+one `Noc` step and closes the open ends (`no_entry`); `Noc` calls those (one
+dispatch per step), `NocFt` calls the pieces through its hooks, and the
+numpy-level functions of `avaflow1d.solvers.reconstruct` call `reconstruct`.
+There is no second copy.  `IOPT_WET_DRY` switches on the wet/dry treatment of a
+captured front (docs/numerics.md): `noc` sets it, tracked `noc-ft` runs do not.
 
 The module imports numba, so it is imported only when a backend is built.
 Compiled code is cached on disk (``cache=True``) next to this file.
@@ -282,14 +285,12 @@ def _mirror_slopes(dh, dm, ch, cm, ghost, image, centred):
 @njit(cache=True, error_model="numpy")
 def _positive(h, d, c, quadratic):
     """True if R(y) = h - c/12 + d y + c y^2 is >= 0 on the whole cell |y| <= 1/2."""
-    if not quadratic or c == 0.0:
-        return abs(d) <= 2.0 * h
-    lo = min(h + c / 6.0 - 0.5 * d, h + c / 6.0 + 0.5 * d)
-    if c > 0.0:
-        y = -0.5 * d / c
-        if abs(y) < 0.5:
-            lo = min(lo, h - c / 12.0 - 0.25 * d * d / c)
-    return min(lo, h - c / 12.0) >= 0.0 if c > 0.0 else lo >= 0.0
+    if not quadratic:
+        c = 0.0
+    lo = h + c / 6.0 - 0.5 * abs(d)          # the lower end value
+    if c > 0.0 and abs(d) < c:               # the vertex -d/(2c) lies inside
+        lo = min(lo, h - c / 12.0 - 0.25 * d * d / c)
+    return lo >= 0.0
 
 
 @njit(cache=True, error_model="numpy")
@@ -433,19 +434,17 @@ def predict(hp, mp, dh, dm, ch, cm, quadratic, rest, has_rest, parity, coef, iop
                         ms[i] = 0.0
     # Walls: the predicted ghost state mirrors the inner one (gravity does not
     # mirror by itself), so no mass crosses the wall; a staggered cell centred on
-    # a wall has no mass flux at its centre.
+    # a wall has no mass flux at its centre, and its pressure is the wall's.
     if iopt[IOPT_LEFT] == _WALL:
         hs[0], ms[0] = hs[1 + parity], -ms[1 + parity]
         if parity == 1:
             ms[1] = 0.0
-            if iopt[IOPT_WET_DRY] != 0:
-                hs[1] = max(hs[1] + _wall_value(hc[1], hc[2]) - hc[1], 0.0)
+            hs[1] = max(hs[1] + _wall_value(hc[1], hc[2]) - hc[1], 0.0)
     if iopt[IOPT_RIGHT] == _WALL:
         hs[n + 1], ms[n + 1] = hs[n - parity], -ms[n - parity]
         if parity == 1:
             ms[n] = 0.0
-            if iopt[IOPT_WET_DRY] != 0:
-                hs[n] = max(hs[n] + _wall_value(hc[n], hc[n - 1]) - hc[n], 0.0)
+            hs[n] = max(hs[n] + _wall_value(hc[n], hc[n - 1]) - hc[n], 0.0)
     return beta, hs, ms
 
 
@@ -684,7 +683,7 @@ def correct(h, dh, dm, ch, cm, quadratic, beta, hs, ms, content, m_content, pari
             m_new[0] = 0.0
         if iopt[IOPT_RIGHT] == _WALL:
             m_new[count - 1] = 0.0
-    elif iopt[IOPT_WET_DRY] != 0:
+    else:
         # The cells next to a wall: the wall takes any momentum into it (a
         # one-sided constraint, docs/numerics.md), so a pile against it can stop.
         if iopt[IOPT_LEFT] == _WALL:
