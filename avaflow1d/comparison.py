@@ -19,7 +19,7 @@ import os
 import numpy as np
 
 __all__ = ["compare", "remap", "shock_position", "format_table", "exact_dataset",
-           "material_cell_errors"]
+           "material_cell_errors", "described_solution"]
 
 
 def remap(values, edges_from, edges_to):
@@ -159,17 +159,16 @@ def exact_dataset(ds):
     ValueError
         If the scene has no exact solution.
     """
-    from .exact import SimilarityCap, exact_solution
+    from .exact import SimilarityCap
     from .output.lazydask import import_xarray
 
     xr = import_xarray()
 
-    solution = exact_solution(_scene(ds))
-    if solution is None:
-        raise ValueError("the scene of this run has no exact solution (only a cap on a plane "
-                         "or a travelling shock has one)")
-    edges = _edges(ds)
     times = ds["time"].values
+    solution, reason = described_solution(_scene(ds), float(np.max(times, initial=0.0)))
+    if solution is None:
+        raise ValueError(f"no exact solution describes the scene of this run: {reason}")
+    edges = _edges(ds)
     h, m = zip(*(solution.cell_averages(edges, t) for t in times)) if len(times) else ((), ())
     h, m = np.asarray(h).reshape(len(times), -1), np.asarray(m).reshape(len(times), -1)
     cap = isinstance(solution, SimilarityCap)
@@ -189,6 +188,61 @@ def exact_dataset(ds):
     out.attrs = {"title": f"exact solution ({'cap' if cap else 'shock'})",
                  "solver_name": "exact", "scene_units": ds.attrs.get("scene_units", "dimensionless")}
     return out
+
+
+def described_solution(scene, t_end, samples=256):
+    """The exact solution of `scene` if it describes the run up to `t_end`, and why not.
+
+    `avaflow1d.exact.exact_solution` gives the similarity cap of any cap on a plane
+    and the travelling shock of any Riemann release that satisfies the jump
+    condition.  Both take Coulomb friction as a constant deceleration against
+    downslope motion, which is the Savage-Hutter friction only where the material
+    moves downslope: where u < 0 the friction turns round (and where u = 0 it is a
+    threshold).  With a friction angle above 0 the solution therefore describes
+    the scene only while u >= 0 throughout the material; a cap released at rest
+    whose tail moves upslope is not described.
+
+    Parameters
+    ----------
+    scene : Scene
+    t_end : float
+        The last time the comparison needs.
+    samples : int
+        Times in [0, t_end] at which the tail velocity of a cap is checked (on
+        top of t_end itself).
+
+    Returns
+    -------
+    solution : SimilarityCap or TravellingShock or None
+    reason : str
+        Why there is none ("" when there is one).
+    """
+    import math
+
+    from .exact import SimilarityCap, exact_solution
+
+    solution = exact_solution(scene)
+    if solution is None:
+        return None, ("only a cap on a plane (phi = delta or isotropic K, no basal topography) "
+                      "or a travelling shock that satisfies the jump condition has one")
+    if math.tan(scene.material.basal_friction) == 0.0:
+        return solution, ""
+    if isinstance(solution, SimilarityCap):
+        times = np.linspace(0.0, t_end, samples + 1)
+        tail = solution.centre_velocity(times) - np.asarray(solution.spread_rate(times))
+        scale = max(float(np.max(np.abs(solution.centre_velocity(times)))),
+                    float(np.max(np.abs(solution.spread_rate(times)))), 1e-300)
+        bad = np.flatnonzero(tail < -1e-9 * scale)
+        if bad.size:
+            t = times[bad[0]]
+            return None, (f"the cap's tail moves upslope (u = {tail[bad[0]]:.3g} at t = {t:.4g}), "
+                          f"where friction acts the other way than the similarity solution assumes")
+        return solution, ""
+    rel = scene.release
+    if min(rel.left_u, rel.right_u) < 0.0:
+        return None, (f"material moves upslope (left_u = {rel.left_u:g}, right_u = {rel.right_u:g}), "
+                      f"where friction acts the other way than the travelling shock assumes")
+    return solution, ""
 
 
 def _common_times(ta, tb):
@@ -261,6 +315,7 @@ def compare(a, b=None, tolerance=None, exact=False):
         raise ValueError(f"cannot compare a {units_a} run with a {units_b} one")
     physical = units_a == "physical"
 
+    stop_note, stopped_differently = _stop_note(da, db, label_a, label_b)
     ia, ib = _common_times(da["time"].values, db["time"].values)
     if ia.size == 0:
         raise ValueError("the two runs share no output time")
@@ -329,6 +384,8 @@ def compare(a, b=None, tolerance=None, exact=False):
         exceeded = (not exact) and worst > 0.0
     else:
         exceeded = worst > float(tolerance)
+    # Runs that stopped at different times differ, whatever their common times show.
+    exceeded = exceeded or stopped_differently
     now = _dt.datetime.now(_dt.timezone.utc).replace(microsecond=0).isoformat()
     what = "E (84), the relative L1 thickness error" if exact else "largest difference of h and m"
     out.attrs = {
@@ -354,11 +411,50 @@ def compare(a, b=None, tolerance=None, exact=False):
         "tolerance": float(tolerance) if tolerance is not None else (float("nan") if exact else 0.0),
         "tolerance_exceeded": int(exceeded),
         "exact": int(bool(exact)),
+        "run_status_a": str(da.attrs.get("run_status", "success")),
+        "run_status_b": str(db.attrs.get("run_status", "success")),
+        "stopped_differently": int(stopped_differently),
+        "stop_note": stop_note,
     }
     out.encoding["unlimited_dims"] = {"time"}
     for name in out.variables:
         out[name].encoding["_FillValue"] = None if name in ("x", "time", "x_bounds") else np.nan
     return out
+
+
+def _how_it_stopped(ds):
+    """How a run ended, for the message of a diff."""
+    status = ds.attrs.get("run_status", "success")
+    if status != "success":
+        return f"{status} ({ds.attrs.get('run_message', '')})"
+    reason = ds.attrs.get("run_stop_reason", "end")
+    return {"rest": "stopped at rest", "t_max": "stopped at its safety end time, not at rest"}.get(
+        reason, "ran to its last output time")
+
+
+def _stop_note(da, db, label_a, label_b):
+    """Whether two runs stopped alike: ("", False), or a sentence and whether that makes them differ.
+
+    Runs that stopped at different times, or one failed and one not, differ
+    whatever their common times show.  Two runs that failed alike (a rerun of a
+    failed run) are noted, and compared as usual.
+    """
+    ta, tb = da["time"].values, db["time"].values
+    end_a = float(ta[-1]) if ta.size else float("nan")
+    end_b = float(tb[-1]) if tb.size else float("nan")
+    scale = max(abs(end_a), abs(end_b), 1.0)
+    same_end = abs(end_a - end_b) <= 1e-9 * scale
+    failed_a = da.attrs.get("run_status", "success") != "success"
+    failed_b = db.attrs.get("run_status", "success") != "success"
+    if same_end and not (failed_a or failed_b):
+        return "", False
+    how = f"a ({label_a}) {_how_it_stopped(da)}, b ({label_b}) {_how_it_stopped(db)}"
+    if same_end and failed_a and failed_b:
+        return f"both runs failed at t = {end_a:.6g}: {how}", False
+    if same_end:
+        return f"one run failed and the other did not, both at t = {end_a:.6g}: {how}", True
+    return (f"the runs stopped at different times: a at t = {end_a:.6g}, b at t = {end_b:.6g} "
+            f"({how}); only their common times are compared"), True
 
 
 def format_table(diff):
@@ -381,7 +477,9 @@ def format_table(diff):
                      f"{f(g['h_rel_l1'])} {f(g['mass_diff'])} {f(g['x_front_diff'])} {f(g['x_tail_diff'])} "
                      f"{p(g['x_shock_a'])} {p(g['x_shock_b'])}")
     tol = diff.attrs["tolerance"]
-    verdict = "exceeds" if diff.attrs["tolerance_exceeded"] else "within"
+    if diff.attrs.get("stop_note"):
+        lines.append(diff.attrs["stop_note"])
+    verdict = "exceeds" if diff.attrs["max_difference"] > (0.0 if not np.isfinite(tol) else tol) else "within"
     lines.append(f"{diff.attrs['compared_measure']}: {diff.attrs['max_difference']:.3e} "
                  f"({verdict} tolerance {tol:g})" if np.isfinite(tol) else
                  f"{diff.attrs['compared_measure']}: {diff.attrs['max_difference']:.3e}")

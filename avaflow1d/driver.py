@@ -32,6 +32,16 @@ class RunRecord:
     last_good : bool
         True when the final entry is the last good state of a failed run rather
         than a requested output time.
+    budget : Budget or None
+        The mass budget of the boundaries (None when it was not kept).
+    stop_reason : {"end", "rest", "t_max", "failed"}
+        Why the run stopped: its last output time, at rest (``until = "rest"``),
+        at the safety end time without coming to rest, or a failure.
+    rest_time : float
+        With ``until = "rest"``: since when every velocity has been exactly zero
+        (NaN if the run did not come to rest).
+    rest_span : float or None
+        The span rest had to last (``output.rest_span``), None without ``until = "rest"``.
     """
 
     times: list = field(default_factory=list)
@@ -42,18 +52,41 @@ class RunRecord:
     rejected: int = 0
     wall_time: float = 0.0
     last_good: bool = False
+    budget: object = None
+    stop_reason: str = "end"
+    rest_time: float = math.nan
+    rest_span: float | None = None
+
+    def attributes(self, final_mass):
+        """Global Dataset attributes of the budget and of why the run stopped."""
+        from .budget import budget_attributes
+
+        attrs = {"run_stop_reason": self.stop_reason}
+        if self.rest_span is not None:
+            attrs["run_rest_span"] = float(self.rest_span)
+            attrs["run_rest_time"] = float(self.rest_time)
+        if self.budget is not None:
+            attrs.update(budget_attributes(self.budget, final_mass))
+        return attrs
 
 
-def integrate(backend, times, progress=None):
+def integrate(backend, times, progress=None, *, budget=True, rest_span=None):
     """Advance `backend` through the output `times`, landing on each exactly.
 
     Parameters
     ----------
     backend : Backend
     times : sequence of float
-        Increasing output times (>= 0).
+        Increasing output times (>= 0).  With `rest_span` the last one is the
+        safety end time.
     progress : callable, optional
         Called as ``progress(t, t_end)`` after every step.
+    budget : bool
+        Keep the mass budget of the boundaries after every step and stop the run
+        on a crossing the boundary rule forbids (`avaflow1d.budget`).
+    rest_span : float, optional
+        Stop once every velocity has been exactly zero (`Backend.at_rest`) for
+        this long, and record the state there (the deposit).
 
     Returns
     -------
@@ -61,16 +94,26 @@ def integrate(backend, times, progress=None):
         On failure its status is ``"failed"`` and it holds every output reached
         plus the last good state.
     """
-    record = RunRecord()
+    from .budget import Budget
+
+    record = RunRecord(rest_span=rest_span)
     state = backend.initial_state()
     t = 0.0
     start = _time.perf_counter()
     t_end = times[-1]
+    resting = rest_span is not None
+    rest_since = None
+    stopped = False
     try:
         backend.check(state, t)
+        if budget:
+            record.budget = Budget.of(backend, state)
+        if resting and backend.at_rest(state):
+            rest_since = 0.0
         for t_out in times:
             while t < t_out:
-                remaining = t_out - t
+                goal = t_out if rest_since is None else min(t_out, rest_since + rest_span)
+                remaining = goal - t
                 dt_max = backend.max_step(state)
                 if not dt_max > _COLLAPSE * t_end:
                     raise SimulationFailed(
@@ -91,16 +134,44 @@ def integrate(backend, times, progress=None):
                                 f"step control failed at t = {t:.6g}: {rej.reason}", time=t
                             ) from None
                         dt_max = rej.dt_max
-                t_new = t_out if n == 1 else t + dt
+                t_new = goal if n == 1 else t + dt
                 backend.check(new, t_new)
+                if record.budget is not None:
+                    record.budget.update(*backend.boundary_volumes(new), t_new)
                 state, t = new, t_new
                 record.steps += backend.steps_per_call()
                 if progress is not None:
                     progress(t, t_end)
+                if resting:
+                    if not backend.at_rest(state):
+                        rest_since = None
+                    elif rest_since is None:
+                        rest_since = t
+                    if rest_since is not None and t >= rest_since + rest_span:
+                        stopped = True
+                        break
+            if stopped and t < t_out:
+                break
             record.times.append(t_out)
             record.observations.append(backend.observe(state))
+            if stopped:
+                break
+        if stopped:
+            if record.times[-1] != t:
+                record.times.append(t)
+                record.observations.append(backend.observe(state))
+            record.stop_reason, record.rest_time = "rest", rest_since
+            record.message = (f"at rest (every velocity exactly 0) since t = {rest_since:.6g}; "
+                              f"stopped after a rest span of {rest_span:.6g}")
+        elif resting:
+            record.stop_reason = "t_max"
+            record.message = (f"not at rest by the safety end time t = {t_end:.6g}"
+                              + ("" if rest_since is None else
+                                 f" (every velocity 0 since t = {rest_since:.6g}, less than the "
+                                 f"rest span {rest_span:.6g})"))
     except SimulationFailed as exc:
         record.status = "failed"
+        record.stop_reason = "failed"
         record.message = str(exc)
         if not record.times or record.times[-1] != t:
             record.times.append(t)
@@ -135,7 +206,15 @@ def run(scene, solver=None, *, overrides=(), progress=None, raise_on_failure=Tru
     Returns
     -------
     xarray.Dataset
+
+    Raises
+    ------
+    SceneError
+        If the backend refuses the scene (`Backend.refuse`).
+    SimulationFailed
+        See `raise_on_failure`.
     """
+    from .errors import SceneError
     from .output.dataset import build_dataset
     from .scene import load_scene
     from .solvers import Problem, get_solver
@@ -151,8 +230,12 @@ def run(scene, solver=None, *, overrides=(), progress=None, raise_on_failure=Tru
     scene_options = dict(scene.solver.options)
     if backend_cls.name != scene.solver.name:
         scene_options = {k: v for k, v in scene_options.items() if k in backend_cls.option_names()}
-    backend = backend_cls(Problem.from_scene(scene), **{**scene_options, **options})
-    record = integrate(backend, scene.output.times, progress)
+    options = {**scene_options, **options}
+    reason = backend_cls.refuse(scene, backend_cls.resolve_options(options))
+    if reason:
+        raise SceneError("solver.name", f"{backend_cls.name!r} refuses this scene: {reason}")
+    backend = backend_cls(Problem.from_scene(scene), **options)
+    record = integrate(backend, scene.output.times, progress, rest_span=scene.output.rest_span)
     ds = build_dataset(scene, backend, record)
     if record.status != "success" and raise_on_failure:
         raise SimulationFailed(record.message, time=record.times[-1], dataset=ds)

@@ -46,11 +46,17 @@ def _scene(ds):
 
 
 def _exact(ds):
-    """The exact solution of the scene stored in the Dataset, or None."""
-    try:
-        from .exact import exact_solution
+    """The exact solution of the scene stored in the Dataset, or None.
 
-        return exact_solution(_scene(ds))
+    None too where the solution does not describe the run
+    (`avaflow1d.comparison.described_solution`): a figure must not draw a curve
+    that is not the scene's solution.
+    """
+    try:
+        from .comparison import described_solution
+
+        t_end = float(np.max(ds["time"].values, initial=0.0))
+        return described_solution(_scene(ds), t_end)[0]
     except Exception:  # a plot must not fail because provenance is missing
         return None
 

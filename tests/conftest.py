@@ -32,7 +32,8 @@ def pytest_configure(config):
     doc["output"] = {"times": [0.0, 0.1]}
     for solver in ("noc", "noc-ft"):
         doc["solver"] = {"name": solver, "cfl": 0.3}
-        avaflow1d.run(load_scene_dict(doc))
+        # Compiling only: the outcome of the run does not matter here.
+        avaflow1d.run(load_scene_dict(doc), raise_on_failure=False)
 
 
 def toml_value(v):

@@ -14,10 +14,13 @@ from conftest import CAP, CONFIGS, scene_doc
 def test_run_writes_netcdf_and_plot(tmp_path, capsys):
     out = tmp_path / "cap.nc"
     status = main(["run", str(CONFIGS / "parabolic_cap.toml"), "-o", str(out), "--plot",
-                   "--set", "domain.cells=100", "--set", "output.times=[0,2,4]"])
+                   "--set", "output.times=[0,2,4]"])
     assert status == 0
     summary = capsys.readouterr().out
-    assert "noc: 100 cells, t = 4" in summary and "mass balance" in summary
+    assert "noc: 400 cells, t = 4" in summary
+    # What crossed each end, and the residual of the budget.
+    assert "mass 4.267 -> 4.267; upslope (free): nothing crossed; downslope (free): nothing crossed; balance" \
+        in summary
     with xr.open_dataset(out) as ds:
         assert list(ds.time.values) == [0.0, 2.0, 4.0]
     import matplotlib.image
@@ -30,7 +33,7 @@ def test_run_writes_netcdf_and_plot(tmp_path, capsys):
 
 def test_run_default_output_path(tmp_path, monkeypatch, write_scene):
     monkeypatch.chdir(tmp_path)
-    path = write_scene(scene_doc(CAP, output__times=[0.0, 0.5]), "my_scene.toml")
+    path = write_scene(scene_doc(CAP, output__times=[0.0, 0.5], boundaries__left="outflow"), "my_scene.toml")
     assert main(["run", str(path), "-q"]) == 0
     assert (tmp_path / "my_scene.nc").exists()
 
@@ -56,7 +59,8 @@ def test_failed_run_writes_what_it_had(tmp_path, monkeypatch, write_scene, capsy
 
     monkeypatch.setattr(Noc, "check", failing)
     out = tmp_path / "failed.nc"
-    status = main(["run", str(write_scene(scene_doc(CAP, output__times=[0.0, 0.5, 2.0]))), "-o", str(out)])
+    scene = scene_doc(CAP, output__times=[0.0, 0.5, 2.0], boundaries__left="outflow")
+    status = main(["run", str(write_scene(scene)), "-o", str(out)])
     err = capsys.readouterr().err
     assert status == 3
     assert "run failed: a negative thickness" in err and "cell 3" in err

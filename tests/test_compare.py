@@ -19,7 +19,9 @@ TIMES = [0.0, 1.0, 2.0]
 
 
 def _cap(**changes):
-    return load_scene_dict(scene_doc(CAP, output__times=TIMES, **changes))
+    # An outflow end upslope, where the cap's smeared tail reaches the first cell:
+    # these tests are about diffs; the boundary rule has tests/test_boundaries.py.
+    return load_scene_dict(scene_doc(CAP, **{"output__times": TIMES, "boundaries__left": "outflow", **changes}))
 
 
 @pytest.fixture(scope="module")
@@ -148,18 +150,17 @@ def test_different_grids_remap_to_the_coarser(cap_central):
 
 
 def test_common_output_times_only(cap_central):
-    other = avaflow1d.run(load_scene_dict(scene_doc(CAP, output__times=[0.0, 0.5, 2.0])))
+    other = avaflow1d.run(_cap(output__times=[0.0, 0.5, 2.0]))
     diff = compare(cap_central, other)
     np.testing.assert_array_equal(diff.time.values, [0.0, 2.0])
-    late = avaflow1d.run(load_scene_dict(scene_doc(CAP, output__times=[0.5])))
+    late = avaflow1d.run(_cap(output__times=[0.5]))
     with pytest.raises(ValueError, match="share no output time"):
         compare(cap_central, late)
 
 
 def test_exact_needs_an_exact_solution(cap_central, files, write_scene, capsys):
-    runout = avaflow1d.run(load_scene_dict(scene_doc(CAP, output__times=[0.0, 0.5],
-                                                     topography__kind="runout", topography__transition_start=10.0,
-                                                     topography__transition_end=14.0)))
+    runout = avaflow1d.run(_cap(output__times=[0.0, 0.5], topography__kind="runout",
+                                topography__transition_start=10.0, topography__transition_end=14.0))
     with pytest.raises(ValueError, match="no exact solution"):
         exact_dataset(runout)
     assert main(["diff", files["central"], files["minmod"], "--exact"]) == 2

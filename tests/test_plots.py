@@ -34,7 +34,10 @@ def assert_image(path, min_size=(400, 300), frames=None):
 
 @pytest.fixture(scope="module")
 def cap():
-    return avaflow1d.run(load_scene_dict(scene_doc(CAP, output__times=[0.0, 0.5, 1.0, 1.5, 2.0])))
+    # An outflow end upslope, where the smeared tail reaches the first cell (the
+    # boundary rule has tests/test_boundaries.py).
+    return avaflow1d.run(load_scene_dict(scene_doc(CAP, output__times=[0.0, 0.5, 1.0, 1.5, 2.0],
+                                                   boundaries__left="outflow")))
 
 
 @pytest.fixture(scope="module")
@@ -108,7 +111,8 @@ def test_plot_command(cap, tmp_path, capsys):
 def test_paper_figures_pick_up_every_config(tmp_path):
     configs = tmp_path / "configs"
     configs.mkdir()
-    (configs / "a_cap.toml").write_text(to_toml(scene_doc(CAP, domain__cells=60, output__times=[0.0, 1.0])))
+    (configs / "a_cap.toml").write_text(to_toml(scene_doc(CAP, domain__cells=60, output__times=[0.0, 1.0],
+                                                                   boundaries__left="outflow")))
     (configs / "b_shock.toml").write_text(to_toml(scene_doc(SHOCK, domain__cells=45, output__times=[0.0, 1.0])))
     out = tmp_path / "figures"
     runs = tmp_path / "runs"

@@ -102,7 +102,7 @@ BAD = [
      "material.basal_friction: 35.0 exceeds internal_friction 30.0: Savage-Hutter needs delta <= phi"),
     ("cells < 2", dict(domain__cells=1), CAP, "domain.cells: 1 is too small, expected >= 2"),
     ("CFL >= 1/2", dict(solver__cfl=0.5), CAP, "solver.cfl: 0.5 is too large, expected < 0.5"),
-    ("negative thickness", dict(release__height=-1.0), CAP, "release.height: -1.0 is too small, expected >= 0"),
+    ("negative thickness", dict(release__height=-1.0), CAP, "release.height: -1.0 is too small, expected > 0"),
     ("negative thickness (riemann)", dict(release__left_h=-0.3), SHOCK,
      "release.left_h: -0.3 is too small, expected >= 0"),
     ("release outside", dict(release__centre=34.0), CAP,

@@ -25,6 +25,9 @@ def register(sub):
 
 def main(args):
     from ..bench import work_precision, write_table
+    from .common import prepare_folder
+
+    prepare_folder(args.output)
 
     problems = [p.strip() for p in args.problems.split(",") if p.strip()]
     solvers = [s.strip() for s in args.solvers.split(",")] if args.solvers else None

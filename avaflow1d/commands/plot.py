@@ -42,8 +42,11 @@ def paper_figures(folder, configs=None, animation=True, frames=24, runs=None, pr
 
     Returns
     -------
-    dict
+    files : dict
         Scene name -> list of files written.
+    failed : dict
+        Scene name -> message, for the runs that failed (their figures show
+        what was computed).
     """
     import glob
 
@@ -55,7 +58,7 @@ def paper_figures(folder, configs=None, animation=True, frames=24, runs=None, pr
 
     configs = configs or configs_dir()
     os.makedirs(folder, exist_ok=True)
-    out = {}
+    out, failed = {}, {}
     for path in sorted(glob.glob(os.path.join(configs, "*.toml"))):
         name = os.path.splitext(os.path.basename(path))[0]
         scene = load_scene(path)
@@ -66,6 +69,7 @@ def paper_figures(folder, configs=None, animation=True, frames=24, runs=None, pr
             ds = run(scene)
         except SimulationFailed as exc:
             ds = exc.dataset
+            failed[name] = str(exc)
         files = []
         if runs:
             os.makedirs(runs, exist_ok=True)
@@ -74,21 +78,36 @@ def paper_figures(folder, configs=None, animation=True, frames=24, runs=None, pr
         out[name] = files
         if progress:
             progress(f"{name}: {', '.join(os.path.basename(f) for f in files)}")
-    return out
+            if name in failed:
+                progress(f"{name}: run failed, the figures show what was computed: {failed[name]}")
+    return out, failed
+
+
+#: What to do instead with a file plot does not take.
+_HINTS = {
+    "sweep": "plot one member: run it with avaflow1d run, or select it with xarray, ds.isel(member=i)",
+    "table": "draw it with --table",
+    "diff": "plot the runs it compares",
+    "exact-diff": "plot the run it compares; its figures show the exact solution",
+}
+_TABLE_HINTS = {"run": "plot it without --table", "sweep": None}
 
 
 def main(args):
-    from ..cli import EXIT_BAD_INPUT
-    from .common import read_dataset
+    from ..cli import EXIT_BAD_INPUT, EXIT_FAILED_RUN
+    from .common import prepare_folder, prepare_output, read_kind
 
     if args.paper:
-        paper_figures(args.paper, args.configs, args.animation, runs=args.runs, progress=print)
-        return 0
+        prepare_folder(args.paper, "figure folder")
+        if args.runs:
+            prepare_folder(args.runs, "folder of the runs")
+        _, failed = paper_figures(args.paper, args.configs, args.animation, runs=args.runs, progress=print)
+        return EXIT_FAILED_RUN if failed else 0
     if args.table:
         from ..plot import plot_work_precision
 
-        table = read_dataset(args.table)
-        png = (args.output or os.path.splitext(args.table)[0]) + ".png"
+        png = prepare_output((args.output or os.path.splitext(args.table)[0]) + ".png", "plot")
+        table = read_kind(args.table, ("table",), "avaflow1d plot --table", _TABLE_HINTS)
         print(plot_work_precision(table, png))
         return 0
     if not args.file:
@@ -96,8 +115,9 @@ def main(args):
         return EXIT_BAD_INPUT
     from ..plot import plot_all
 
-    ds = read_dataset(args.file)
     stem = args.output or os.path.splitext(args.file)[0]
+    prepare_folder(os.path.dirname(stem) or ".", "figure folder")
+    ds = read_kind(args.file, ("run",), "avaflow1d plot", _HINTS)
     for f in plot_all(ds, stem, gif=args.animation):
         print(f)
     return 0

@@ -8,14 +8,21 @@ import sys
 NAME = "rerun"
 
 
+#: What to do instead with a file rerun does not take.
+_HINTS = {"sweep": "rerun a member with avaflow1d run and its scene_json",
+          "diff": "rerun the runs it compares", "exact-diff": "rerun the run it compares"}
+
+
 def register(sub):
+    from .common import tolerance
+
     r = sub.add_parser(
         "rerun", help="rerun a run from the provenance in its file and diff against it",
         description="Rebuild the scene from OUT.nc's provenance, rerun it with the same solver and "
                     "options and compare h and m with the file; exit status 1 on a difference.")
     r.add_argument("file", metavar="OUT.nc", help="a run's netCDF file")
     r.add_argument("-o", "--output", metavar="RERUN.nc", help="also write the rerun's Dataset")
-    r.add_argument("--tolerance", type=float, metavar="X",
+    r.add_argument("--tolerance", type=tolerance, metavar="X",
                    help="largest allowed difference of h and m [default: bitwise identical]")
     r.add_argument("-q", "--quiet", action="store_true", help="no table")
     r.set_defaults(func=main)
@@ -47,17 +54,14 @@ def rerun(ds):
 
 def main(args):
     from .._version import __version__
-    from ..cli import EXIT_BAD_INPUT
     from ..comparison import compare, format_table
-    from .common import read_dataset
+    from .common import prepare_output, read_kind, require_provenance
     from .diff import EXIT_DIFFERENT
 
-    ds = read_dataset(args.file)
-    missing = [k for k in ("scene_json", "solver_name", "solver_options") if k not in ds.attrs]
-    if missing:
-        print(f"avaflow1d: error: {args.file} has no provenance ({', '.join(missing)} missing)",
-              file=sys.stderr)
-        return EXIT_BAD_INPUT
+    ds = read_kind(args.file, ("run",), "avaflow1d rerun", _HINTS)
+    require_provenance(ds, args.file, "a rerun needs")
+    if args.output:
+        prepare_output(args.output, "netCDF file")
     if ds.attrs.get("avaflow1d_version") != __version__:
         print(f"avaflow1d: warning: {args.file} was written by avaflow1d "
               f"{ds.attrs.get('avaflow1d_version')}, this is {__version__}", file=sys.stderr)

@@ -64,13 +64,17 @@ def main(args):
     from ..errors import SimulationFailed
     from ..output.io import write_netcdf
     from ..scene import load_scene
+    from .common import prepare_output
 
     overrides = list(args.overrides)
     if args.solver:
         # As an override, so that the scene's solver options are validated for it.
         overrides.append(f"solver.name={args.solver}")
     scene = load_scene(args.scene, overrides)
-    out = _output_path(args, scene)
+    out = prepare_output(_output_path(args, scene), "netCDF file")
+    png = None
+    if args.plot is not None:
+        png = prepare_output(args.plot or os.path.splitext(out)[0] + ".png", "plot")
     progress = None if args.quiet else _Progress()
     status = 0
     try:
@@ -84,20 +88,23 @@ def main(args):
             progress.close()
     write_netcdf(ds, out)
     written = [out]
-    if args.plot is not None:
+    if png is not None:
         from ..plot import plot_profiles
 
-        png = args.plot or os.path.splitext(out)[0] + ".png"
         plot_profiles(ds, png)
         written.append(png)
     if status:
         print(f"avaflow1d: wrote what was computed up to t = {float(ds.time[-1]):.6g} to {out}", file=sys.stderr)
     elif not args.quiet:
-        mass = ds["mass"].values
-        drift = abs(mass[-1] - mass[0] - ds["mass_inflow_left"].values[-1] - ds["mass_inflow_right"].values[-1])
+        from ..budget import boundary_summary
+
+        unit = ds["mass"].attrs.get("units", "1")
         print(f"{ds.attrs['solver_name']}: {ds.sizes['x']} cells, t = {float(ds.time[-1]):.6g}, "
               f"{ds.attrs['run_steps']} steps, {ds.attrs['run_wall_time_s']:.2f} s; "
-              f"mass balance {drift / max(abs(mass[0]), 1e-300):.1e}; wrote {', '.join(written)}")
+              f"{boundary_summary(ds.attrs, '' if unit == '1' else unit)}; wrote {', '.join(written)}")
+        if ds.attrs.get("run_stop_reason") in ("rest", "t_max"):
+            print(f"avaflow1d: {ds.attrs['run_message']}",
+                  file=sys.stdout if ds.attrs["run_stop_reason"] == "rest" else sys.stderr)
     return status
 
 

@@ -52,10 +52,12 @@ def register(sub):
 def main(args):
     from ..errors import SceneError
     from ..sweeps import sweep
+    from .common import prepare_output
 
     if args.workers is not None and args.workers < 0:
         raise SceneError(None, f"--workers {args.workers}: expected 0 (serial) or more")
-    out = args.output or os.path.splitext(os.path.basename(args.scene))[0] + "_sweep.nc"
+    out = prepare_output(args.output or os.path.splitext(os.path.basename(args.scene))[0] + "_sweep.nc",
+                         "netCDF file")
     start = time.perf_counter()
     try:
         ds = sweep(args.scene, args.vary, zip=args.zip, scheduler=args.scheduler, workers=args.workers,

@@ -138,6 +138,7 @@ def build_dataset(scene, backend, record):
     if track.has_map:
         _add_map_coordinates(ds, track, scene.topography.crs, physical)
     ds.attrs = _global_attributes(scene, backend, record)
+    ds.attrs.update(record.attributes(float(ds["mass"].values[-1]) if nt else float("nan")))
     # time is the record dimension; CF checkers then accept x (an axis of no CF
     # type) to its right.
     ds.encoding["unlimited_dims"] = {"time"}

@@ -100,7 +100,11 @@ def apply_overrides(doc, overrides):
     doc = copy.deepcopy(doc)
     for item in overrides:
         parts, value = parse_override(item)
-        for other in _REPLACES.get(tuple(parts), ()):
+        replaced = _REPLACES.get(tuple(parts), ())
+        if tuple(parts) == ("output", "until") and value == "rest":
+            # Running until rest keeps the output times (up to the safety end time).
+            replaced = ()
+        for other in replaced:
             doc.get(parts[0], {}).pop(other, None)
         node = doc
         for i, part in enumerate(parts[:-1]):
@@ -370,6 +374,7 @@ def _release(r, raw, domain):
                 "release.position",
                 f"{_fmt(raw['position'])} lies outside the domain [{domain.x_min:g}, {domain.x_max:g}]",
             )
+        _has_material(release, raw)
         return release
     else:
         pts = r["points"]
@@ -386,12 +391,21 @@ def _release(r, raw, domain):
         lo_hi = release.support
         key = "release.points.x"
     lo, hi = lo_hi
+    _has_material(release, raw)
     if lo < domain.x_min or hi > domain.x_max:
         raise SceneError(
             key,
             f"the release spans [{lo:g}, {hi:g}], outside the domain [{domain.x_min:g}, {domain.x_max:g}]",
         )
     return release
+
+
+def _has_material(release, raw):
+    """Refuse a release without material: a run of nothing has no front, tail or deposit."""
+    if release.kind == "riemann" and release.left_h == 0.0 and release.right_h == 0.0:
+        raise SceneError("release", "has left_h = right_h = 0: it releases no material")
+    if release.kind == "table" and not any(h > 0.0 for h in release.h):
+        raise SceneError("release.points.h", "is 0 everywhere: the release has no material")
 
 
 def _solver(s, raw, setting):
@@ -404,6 +418,12 @@ def _solver(s, raw, setting):
 def _output(o, raw):
     times = o.get("times")
     every, until = o.get("every"), o.get("until")
+    rest_span, t_max = o.get("rest_span"), o.get("t_max")
+    if until == "rest":
+        return _output_until_rest(o, raw)
+    for name in ("rest_span", "t_max"):
+        if o.get(name) is not None:
+            raise SceneError(f"output.{name}", 'is only used with until = "rest"')
     if times is not None and (every is not None or until is not None):
         raise SceneError("output.times", "give either times or every + until, not both")
     if times is None:
@@ -412,10 +432,38 @@ def _output(o, raw):
             if every is None and until is None:
                 raise SceneError("output.times", "is missing: give times = [...] or every and until")
             raise SceneError(missing, "is missing: every and until go together")
-        n = int(math.floor(until / every * (1 + 1e-12)))
-        times = tuple(i * every for i in range(n + 1))
-        if until - times[-1] > 1e-9 * until:
-            times = times + (until,)
-        else:
-            times = times[:-1] + (until,)
+        times = _every(every, until)
     return OutputSpec(times=tuple(times), path=o.get("path"))
+
+
+def _every(every, until):
+    """0, every, 2 every, ... and `until` last (a remainder shorter than 1e-9 until is merged)."""
+    n = int(math.floor(until / every * (1 + 1e-12)))
+    times = tuple(i * every for i in range(n + 1))
+    if until - times[-1] > 1e-9 * until:
+        return times + (until,)
+    return times[:-1] + (until,)
+
+
+def _output_until_rest(o, raw):
+    """``until = "rest"``: the output times up to the safety end time t_max, and the rest span."""
+    times, every, rest_span, t_max = o.get("times"), o.get("every"), o.get("rest_span"), o.get("t_max")
+    if rest_span is None:
+        raise SceneError("output.rest_span", 'is missing: until = "rest" stops once every velocity has '
+                         'been exactly 0 for this long (e.g. rest_span = "2 s")')
+    if times is not None and every is not None:
+        raise SceneError("output.times", "give either times or every, not both")
+    if t_max is None:
+        if times is None:
+            raise SceneError("output.t_max", 'is missing: until = "rest" needs a safety end time '
+                             '(t_max, or the last of times)')
+        t_max = times[-1]
+    if times is not None:
+        if times[-1] > t_max:
+            raise SceneError("output.times", f"{_fmt(raw['times'])} runs beyond t_max {_fmt(raw['t_max'])}")
+        times = tuple(times) if times[-1] == t_max else tuple(times) + (t_max,)
+    elif every is not None:
+        times = _every(every, t_max)
+    else:
+        times = (0.0, t_max)
+    return OutputSpec(times=times, path=o.get("path"), rest_span=rest_span)

@@ -133,8 +133,25 @@ class SolverSpec:
 
 @dataclass(frozen=True)
 class OutputSpec:
+    """Output times and file.
+
+    Attributes
+    ----------
+    times : tuple of float
+        Increasing output times; with `rest_span` the last is the safety end time.
+    path : str or None
+    rest_span : float or None
+        With ``until = "rest"``: how long every velocity must stay 0 before the
+        run stops and writes the deposit; None otherwise.
+    """
+
     times: tuple
     path: str | None = None
+    rest_span: float | None = None
+
+    @property
+    def until_rest(self) -> bool:
+        return self.rest_span is not None
 
 
 @dataclass(frozen=True)

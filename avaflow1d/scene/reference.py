@@ -13,6 +13,13 @@ __all__ = ["scene_reference"]
 
 
 def _kind(key):
+    text = _plain_kind(key)
+    if key.words:
+        text += " or " + " \\| ".join(f'`"{w}"`' for w in key.words)
+    return text
+
+
+def _plain_kind(key):
     if key.kind in QUANTITY_KINDS:
         qk = QUANTITY_KINDS[key.kind]
         return f"{key.kind} ({qk.si} in physical scenes; plain number{' in degrees' if key.kind == 'angle' else ''} in dimensionless)"

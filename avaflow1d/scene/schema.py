@@ -26,7 +26,15 @@ class _Required:
 
 REQUIRED = _Required()
 
-_ANGLE_UNITS = ("radian", "degree", "arcminute", "arcsecond", "turn", "gradian")
+
+def _is_angle(ureg, units):
+    """True for units that are a multiple of the radian ("deg", "degrees", "mrad", "turn", ...).
+
+    pint counts angles as dimensionless, so a ratio ("percent", "m/m") has the same
+    dimensionality; the root unit tells them apart.
+    """
+    _, root = ureg.get_root_units(units)
+    return root == ureg.radian
 
 
 @dataclass(frozen=True)
@@ -71,6 +79,9 @@ class Key:
         degrees); `exclusive_minimum`/`exclusive_maximum` make them open.
     physical_only, dimensionless_only : bool
         Keys that exist in one unit system only.
+    words : tuple of str
+        Strings accepted as they are in place of a value of `kind` (``"rest"``
+        for ``output.until``).
     """
 
     name: str
@@ -87,6 +98,7 @@ class Key:
     physical_only: bool = False
     dimensionless_only: bool = False
     default_dimensionless: Any = None
+    words: tuple = ()
 
     def default_for(self, setting: Setting):
         if not setting.physical and self.default_dimensionless is not None:
@@ -104,6 +116,8 @@ class Key:
     def convert(self, value, setting: Setting, where: str):
         """Return the bare magnitude of `value` or raise `SceneError`."""
         kind = self.kind
+        if self.words and isinstance(value, str) and value in self.words:
+            return value
         if kind == "str" or kind == "path":
             if not isinstance(value, str):
                 raise SceneError(where, f"{_fmt(value)} is not a string")
@@ -265,8 +279,10 @@ def quantity(value, kind, setting: Setting, where):
     if not hasattr(q, "units"):
         q = ureg.Quantity(q)
     if kind == "angle":
-        if q.unitless or not any(q.units == ureg.Unit(u) for u in _ANGLE_UNITS):
+        if q.unitless or not _is_angle(ureg, q.units):
             got = "a plain number" if q.unitless else describe_dimensionality(q.dimensionality)
+            if not q.unitless and not q.dimensionality:
+                got = f"a ratio ({q.units:~})"
             raise SceneError(where, f"{_fmt(value)} is {got}, expected an angle such as \"40 deg\"")
         magnitude = float(q.to("radian").magnitude)
     else:
@@ -385,7 +401,8 @@ SCHEMA = (
             Key("centre", "length", REQUIRED, "Centre of the parabolic cap.", variants=("cap",)),
             Key("half_length", "length", REQUIRED, "Half length of the cap.", variants=("cap",),
                 minimum=0.0, exclusive_minimum=True),
-            Key("height", "length", REQUIRED, "Peak thickness of the cap.", variants=("cap",), minimum=0.0),
+            Key("height", "length", REQUIRED, "Peak thickness of the cap (0 would release no material).",
+                variants=("cap",), minimum=0.0, exclusive_minimum=True),
             Key("velocity", "velocity", "0 m/s", "Velocity of the cap's centre.", variants=("cap",),
                 default_dimensionless=0.0),
             Key("spread_rate", "velocity", "0 m/s", "g'(0): u = velocity + spread_rate * eta.",
@@ -426,7 +443,16 @@ SCHEMA = (
         (
             Key("times", "times", None, "Output times (list)."),
             Key("every", "time", None, "Output interval (with until).", minimum=0.0, exclusive_minimum=True),
-            Key("until", "time", None, "Final output time (with every).", minimum=0.0, exclusive_minimum=True),
+            Key("until", "time", None, "Final output time (with every), or \"rest\": run until every "
+                "velocity has been exactly 0 for rest_span, then write the deposit and stop (at t_max "
+                "at the latest; the output times, from times or every, run up to t_max).",
+                minimum=0.0, exclusive_minimum=True, words=("rest",)),
+            Key("rest_span", "time", None, "With until = \"rest\": how long every velocity must stay "
+                "exactly 0 before the run stops (required with until = \"rest\").",
+                minimum=0.0, exclusive_minimum=True),
+            Key("t_max", "time", None, "With until = \"rest\": the safety end time, where a run that "
+                "has not come to rest stops [default: the last of times].",
+                minimum=0.0, exclusive_minimum=True),
             Key("path", "path", None, "netCDF file to write (relative to the working directory)."),
         ),
         "When to record the solution and where to write it.",

@@ -82,6 +82,24 @@ class Problem:
     def centres(self):
         return self.x_min + (np.arange(self.cells) + 0.5) * self.dx
 
+    def inflow_state(self, side):
+        """The state an ``inflow`` end holds: the release's boundary cell.
+
+        Returns
+        -------
+        h, u, c : float
+            Thickness, velocity and wave speed sqrt(beta h) (the larger beta of
+            the two earth pressure states) of the cell at `side` at t = 0.
+        """
+        h0, m0 = self.initial.cell_averages(self.edges)
+        j = 0 if side == "left" else -1
+        h, m = float(h0[j]), float(m0[j])
+        u = m / h if h > 0.0 else 0.0
+        x = self.x_min if side == "left" else self.x_max
+        coef = self.physics.coefficients(np.array([x]))
+        beta = max(float(coef.beta_act[0]), float(coef.beta_pass[0]))
+        return h, u, float(np.sqrt(max(beta, 0.0) * h))
+
 
 @dataclass
 class Observation:
@@ -183,3 +201,58 @@ class Backend:
     def steps_per_call(self) -> int:
         """Elementary steps taken by one `step` (2 for the staggered scheme)."""
         return 1
+
+    # -- what the driver checks after every step -------------------------------------
+    def boundary_volumes(self, state):
+        """Net volumes (per unit width) that have entered through x_min and x_max since t = 0.
+
+        The driver holds every backend to the boundary rule with these
+        (`avaflow1d.budget`).  The default reads them from `observe`; a backend
+        that keeps them in its state should answer without building an Observation.
+        """
+        obs = self.observe(state)
+        return obs.mass_inflow_left, obs.mass_inflow_right
+
+    def at_rest(self, state) -> bool:
+        """True when every velocity of the state is exactly zero.
+
+        The default looks at everything `observe` reports: the momentum of every
+        cell, every per-time scalar of kind ``"velocity"`` (NaN counts as not
+        reported) and every native array of kind ``"velocity"``.
+        """
+        obs = self.observe(state)
+        if np.any(obs.m != 0.0):
+            return False
+        for name, (_, kind) in self.OUTPUTS.items():
+            value = obs.scalars.get(name, np.nan)
+            if kind == "velocity" and np.isfinite(value) and value != 0.0:
+                return False
+        for dims, values, spec in obs.native.values():
+            if spec.get("kind") == "velocity" and np.any(np.asarray(values) != 0.0):
+                return False
+        return True
+
+    @classmethod
+    def refuse(cls, scene, options):
+        """Why this backend cannot run `scene` honestly, or None if it can.
+
+        Called before a run (by `avaflow1d.run`, hence by every command): a
+        combination of options and scene known to be unstable or not honoured
+        (a boundary kind the scheme cannot keep to the boundary rule, say) is
+        refused up front with this one-line reason instead of blowing up or
+        writing a plausible file.  The base class refuses nothing; backends
+        override it.
+
+        Parameters
+        ----------
+        scene : Scene
+            The validated scene.
+        options : dict
+            The options the backend would run with (`resolve_options`: defaults
+            filled, bare magnitudes).
+
+        Returns
+        -------
+        str or None
+        """
+        return None

@@ -278,6 +278,10 @@ class Noc(Backend):
         return Observation(state.h.copy(), state.m.copy(), front, tail,
                            state.inflow_left, state.inflow_right)
 
+    def boundary_volumes(self, state):
+        # Kept in the state: no Observation per step.
+        return state.inflow_left, state.inflow_right
+
     def check(self, state, t):
         bad = ~np.isfinite(state.h) | ~np.isfinite(state.m)
         what = "a non-finite value"
