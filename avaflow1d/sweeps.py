@@ -300,6 +300,10 @@ def plan_sweep(scene, vary, zip=False, overrides=()):
         base_dir = os.path.dirname(os.path.abspath(scene.source)) if scene.source else None
         scene = load_scene_dict(apply_overrides(json.loads(scene.to_json()), overrides),
                                 source=scene.source, base_dir=base_dir)
+    if scene.output.until_rest:
+        # Members stop at different times, and a sweep file holds one set of output times.
+        raise SceneError("output.until", '"rest" cannot be swept: members share one set of output times; '
+                         "sweep with output times up to t_max (the deposit is the last state)")
     axes = _axes(vary)
     for key, _ in axes:
         _check_key(key)
