@@ -220,3 +220,76 @@ def test_rerun_command(files, tmp_path, capsys):
     bare = write_netcdf(no_provenance, tmp_path / "bare.nc")
     assert main(["rerun", str(bare)]) == 2
     assert "no provenance" in capsys.readouterr().err
+
+
+# -- runs that stopped differently, bad tolerances, scenes the exact solution does not describe --
+
+
+def test_a_failed_run_against_a_successful_one_fails(cap_central, files, tmp_path, monkeypatch, capsys):
+    from avaflow1d.solvers.noc import Noc
+
+    original = Noc.check
+
+    def failing(self, state, t):
+        if t > 1.5:
+            state.h[3] = -1.0
+        return original(self, state, t)
+
+    monkeypatch.setattr(Noc, "check", failing)
+    failed = avaflow1d.run(_cap(), raise_on_failure=False)
+    monkeypatch.undo()
+    assert failed.attrs["run_status"] == "failed" and 1.0 < float(failed.time[-1]) < 2.0
+    path = write_netcdf(failed, tmp_path / "failed.nc")
+    # Before: compared at t = 0 and 1 only, "within tolerance", exit 0.
+    diff = compare(path, files["central"])
+    assert diff.attrs["stopped_differently"] == 1 and diff.attrs["tolerance_exceeded"] == 1
+    assert diff.attrs["max_difference"] == 0.0  # the common times agree
+    assert diff.attrs["stop_note"].startswith(f"the runs stopped at different times: a at t = "
+                                              f"{float(failed.time[-1]):.6g}, b at t = 2 (a (failed.nc) failed (")
+    assert main(["diff", str(path), files["central"]]) == 1
+    table = capsys.readouterr().out
+    assert "the runs stopped at different times" in table
+    assert main(["diff", str(path), files["central"], "-q", "--tolerance", "1"]) == 1
+    assert "the runs stopped at different times" in capsys.readouterr().err
+    # Against its exact solution it fails as well; against itself it is a rerun of a failure.
+    assert main(["diff", str(path), "--exact", "-q"]) == 1
+    same = compare(path, path)
+    assert same.attrs["stopped_differently"] == 0 and same.attrs["tolerance_exceeded"] == 0
+    assert same.attrs["stop_note"].startswith("both runs failed at t = ")
+
+
+@pytest.mark.parametrize("value", ["-1", "nan", "inf", "-0.5", "abc"])
+@pytest.mark.parametrize("command", ["diff", "rerun"])
+def test_a_tolerance_must_be_a_finite_number_not_below_zero(value, command, files, capsys):
+    args = [command, files["central"]] + ([files["central"]] if command == "diff" else [])
+    with pytest.raises(SystemExit) as stop:   # argparse's exit, as for any bad argument
+        main(args + ["--tolerance", value])
+    assert stop.value.code == 2
+    err = capsys.readouterr().err.splitlines()[-1]
+    expected = f"{value!r} is not a number" if value == "abc" else f"{value!r}: expected a finite number >= 0"
+    assert err == f"avaflow1d: error: argument --tolerance: {expected}"
+
+
+def test_exact_only_where_the_similarity_solution_describes_the_scene(tmp_path, capsys):
+    from avaflow1d.comparison import described_solution
+
+    # A cap released at rest on 40 degrees with delta = 38: it spreads faster than it
+    # slides, so its tail moves upslope, where friction turns round.
+    at_rest = _cap(release__velocity=0.0, material__basal_friction=38.0, material__internal_friction=38.0)
+    solution, reason = described_solution(at_rest, 2.0)
+    assert solution is None and reason.startswith("the cap's tail moves upslope (u = -")
+    exact = exact_solution(at_rest)
+    assert exact is not None and np.min(exact.centre_velocity(1.0) - exact.spread_rate(1.0)) < 0
+    ds = avaflow1d.run(at_rest)
+    path = write_netcdf(ds, tmp_path / "at_rest.nc")
+    with pytest.raises(ValueError, match="no exact solution describes the scene of this run: the cap's tail"):
+        compare(ds, exact=True)
+    assert main(["diff", str(path), "--exact"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "the cap's tail moves upslope" in err
+    # The paper's cap (released at 1.2 downslope) and a frictionless cap at rest are described.
+    assert described_solution(_cap(), 8.0)[0] is not None
+    frictionless = _cap(release__velocity=0.0, material__basal_friction=0.0, material__internal_friction=0.0)
+    assert described_solution(frictionless, 2.0)[0] is not None
+    upslope = load_scene_dict(scene_doc(SHOCK, release__left_u=-0.2))
+    assert described_solution(upslope, 6.0)[0] is None or exact_solution(upslope) is None

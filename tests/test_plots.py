@@ -123,3 +123,36 @@ def test_paper_figures_pick_up_every_config(tmp_path):
             assert_image(out / f"{stem}{suffix}")
         with xr.open_dataset(runs / f"{stem}.nc") as ds:
             assert ds.sizes["time"] == 25  # dense output times for the x-t diagram
+
+
+def test_no_exact_curve_where_the_exact_solution_does_not_describe_the_run():
+    from avaflow1d.plot import _exact
+
+    doc = scene_doc(CAP, output__times=[0.0, 1.0], boundaries__left="outflow")
+    assert _exact(avaflow1d.run(load_scene_dict(doc))) is not None
+    # Released at rest on 40 degrees with delta = 38: the tail moves upslope.
+    at_rest = scene_doc(doc, release__velocity=0.0, material__basal_friction=38.0,
+                        material__internal_friction=38.0)
+    assert _exact(avaflow1d.run(load_scene_dict(at_rest))) is None
+
+
+def test_paper_figures_say_which_run_failed(tmp_path, monkeypatch, capsys):
+    from avaflow1d.solvers.noc import Noc
+
+    original = Noc.check
+
+    def failing(self, state, t):
+        if t > 0.5:
+            state.h[3] = -1.0
+        return original(self, state, t)
+
+    monkeypatch.setattr(Noc, "check", failing)
+    configs = tmp_path / "configs"
+    configs.mkdir()
+    (configs / "a_cap.toml").write_text(to_toml(scene_doc(CAP, domain__cells=60, output__times=[0.0, 1.0],
+                                                          boundaries__left="outflow")))
+    assert main(["plot", "--paper", str(tmp_path / "figures"), "--configs", str(configs),
+                 "--no-animation"]) == 3
+    out = capsys.readouterr().out
+    assert "a_cap: run failed, the figures show what was computed: a negative thickness" in out
+    assert_image(tmp_path / "figures" / "a_cap_profiles.png")

@@ -9,7 +9,7 @@ import pytest
 from avaflow1d.cli import main
 from avaflow1d.errors import SceneError
 from avaflow1d.scene import load_scene, load_scene_dict
-from conftest import CAP, CONFIGS, SHOCK, scene_doc
+from conftest import CAP, CONFIGS, PHYSICAL, SHOCK, scene_doc
 
 PHYSICAL = {
     "scene": {"title": "physical cap", "units": "physical", "gravity": "9.81 m/s^2"},
@@ -130,6 +130,25 @@ BAD = [
      'release.position is not a key of a "cap" release'),
     ("times not increasing", dict(output__times=[0.0, 2.0, 1.0]), CAP,
      "output.times: [0.0, 2.0, 1.0] is not strictly increasing"),
+    ("zero-height cap", dict(release__height=0.0), CAP, "release.height: 0.0 is too small, expected > 0"),
+    ("dry dam break", dict(release__left_h=0.0, release__right_h=0.0), SHOCK,
+     "release has left_h = right_h = 0: it releases no material"),
+    ("dry table", dict(release__kind="table", release__position=None, release__left_h=None,
+                       release__left_u=None, release__right_h=None, release__right_u=None,
+                       release__points={"x": [2.0, 5.0], "h": [0.0, 0.0]}), SHOCK,
+     "release.points.h is 0 everywhere: the release has no material"),
+    ("ratio for an angle", dict(material__basal_friction="20 percent"), PHYSICAL,
+     'material.basal_friction: "20 percent" is a ratio (percent), expected an angle such as "40 deg"'),
+    ("until rest without span", dict(output__until="rest"), CAP,
+     'output.rest_span is missing: until = "rest" stops once every velocity has been exactly 0'),
+    ("until rest without end", dict(output__times=None, output__until="rest", output__rest_span=1.0), CAP,
+     'output.t_max is missing: until = "rest" needs a safety end time'),
+    ("times beyond t_max", dict(output__until="rest", output__rest_span=1.0, output__t_max=5.0), CAP,
+     "output.times: [0.0, 4.0, 8.0] runs beyond t_max 5.0"),
+    ("rest span without until rest", dict(output__rest_span=1.0), CAP,
+     'output.rest_span is only used with until = "rest"'),
+    ("until neither time nor rest", dict(output__times=None, output__every=1.0, output__until="still"), CAP,
+     'output.until: "still" has units, but the scene is dimensionless: expected a plain number, or "rest"'),
 ]
 
 
@@ -180,3 +199,33 @@ def test_scene_error_attributes():
     with pytest.raises(SceneError) as info:
         load_scene_dict(scene_doc(CAP, domain__cells=1))
     assert info.value.key == "domain.cells"
+
+
+@pytest.mark.parametrize("text, degrees", [("20 degrees", 20.0), ("500 mrad", math.degrees(0.5)),
+                                           ("20 deg", 20.0), ("0.1 turn", 36.0), ("1200 arcmin", 20.0),
+                                           ("20 grad", 18.0)])
+def test_angles_in_any_unit_of_angle(text, degrees):
+    scene = load_scene_dict(scene_doc(PHYSICAL, topography__inclination=text))
+    assert math.degrees(scene.topography.inclination) == pytest.approx(degrees, rel=1e-12)
+
+
+def test_until_rest_output_times():
+    def output(**keys):
+        return load_scene_dict({**CAP, "output": keys}).output
+
+    spec = output(until="rest", rest_span=0.5, every=3.0, t_max=10.0)
+    assert spec.times == (0.0, 3.0, 6.0, 9.0, 10.0) and spec.rest_span == 0.5 and spec.until_rest
+    assert output(until="rest", rest_span=0.5, times=[0.0, 4.0]).times == (0.0, 4.0)
+    assert output(until="rest", rest_span=0.5, times=[0.0, 4.0], t_max=6.0).times == (0.0, 4.0, 6.0)
+    assert output(until="rest", rest_span=0.5, t_max=6.0).times == (0.0, 6.0)
+    plain = output(every=2.0, until=4.0)
+    assert plain.times == (0.0, 2.0, 4.0) and plain.rest_span is None and not plain.until_rest
+
+
+def test_until_rest_override_keeps_the_output_times(write_scene):
+    path = write_scene(CAP)
+    scene = load_scene(path, ["output.until=rest", "output.rest_span=0.5"])
+    assert scene.output.times == (0.0, 4.0, 8.0) and scene.output.rest_span == 0.5
+    assert scene.document["output"]["until"] == "rest"
+    # A time still replaces the times, as before.
+    assert load_scene(path, ["output.every=2.0", "output.until=4.0"]).output.times == (0.0, 2.0, 4.0)

@@ -116,8 +116,18 @@ class Key:
     def convert(self, value, setting: Setting, where: str):
         """Return the bare magnitude of `value` or raise `SceneError`."""
         kind = self.kind
-        if self.words and isinstance(value, str) and value in self.words:
-            return value
+        if self.words and isinstance(value, str):
+            if value in self.words:
+                return value
+            try:
+                return self._convert(value, setting, where)
+            except SceneError as exc:
+                also = " or ".join(_fmt(w) for w in self.words)
+                raise SceneError(exc.key, f"{exc.problem}, or {also}") from None
+        return self._convert(value, setting, where)
+
+    def _convert(self, value, setting: Setting, where: str):
+        kind = self.kind
         if kind == "str" or kind == "path":
             if not isinstance(value, str):
                 raise SceneError(where, f"{_fmt(value)} is not a string")
@@ -280,9 +290,9 @@ def quantity(value, kind, setting: Setting, where):
         q = ureg.Quantity(q)
     if kind == "angle":
         if q.unitless or not _is_angle(ureg, q.units):
-            got = "a plain number" if q.unitless else describe_dimensionality(q.dimensionality)
-            if not q.unitless and not q.dimensionality:
-                got = f"a ratio ({q.units:~})"
+            got = describe_dimensionality(q.dimensionality)
+            if not q.dimensionality:
+                got = "a plain number" if str(q.units) == "dimensionless" else f"a ratio ({q.units})"
             raise SceneError(where, f"{_fmt(value)} is {got}, expected an angle such as \"40 deg\"")
         magnitude = float(q.to("radian").magnitude)
     else:
