@@ -1,6 +1,6 @@
 """The mass budget of a run and the boundary rule every backend is held to.
 
-The rule (docs/numerics.md, "Boundaries") is the same for every backend:
+The rule (docs/boundaries.md) is the same for every backend:
 
 * ``wall``: nothing crosses, in either direction;
 * ``outflow`` and ``free``: material may leave; nothing ever enters;

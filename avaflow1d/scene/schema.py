@@ -435,8 +435,11 @@ SCHEMA = (
             Key("left", "choice", "free", "Upslope boundary.", choices=("free", "inflow", "outflow", "wall")),
             Key("right", "choice", "free", "Downslope boundary.", choices=("free", "inflow", "outflow", "wall")),
         ),
-        "free: zero-order extrapolation; outflow: second-order extrapolation (82); "
-        "inflow: the initial boundary state held; wall: reflecting.",
+        "One rule for every backend (docs/boundaries.md): nothing crosses a wall; material may "
+        "leave through an outflow or free end but never enters; through an inflow end the "
+        "boundary cell's initial state enters (a dry one lets nothing in). A crossing the rule "
+        "forbids stops the run with a message. free: zero-order extrapolation; outflow: "
+        "second-order extrapolation (82); inflow: the initial boundary state held; wall: reflecting.",
     ),
     Section(
         "solver",
