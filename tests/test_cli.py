@@ -275,3 +275,13 @@ def test_run_until_rest_writes_the_deposit(tmp_path, write_scene, capsys):
     assert "avaflow1d: not at rest by the safety end time t = 2" in capsys.readouterr().err
     with xr.open_dataset(tmp_path / "short.nc") as ds:
         assert ds.attrs["run_stop_reason"] == "t_max" and np.isnan(ds.attrs["run_rest_time"])
+
+
+def test_a_sweep_refuses_to_run_until_rest(tmp_path, write_scene, capsys):
+    scene = write_scene(scene_doc(CAP, output__until="rest", output__rest_span=1.0))
+    out = tmp_path / "sweep.nc"
+    assert main(["sweep", str(scene), "--vary", "material.basal_friction=25:30:2", "--workers", "0",
+                 "-o", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and 'output.until: "rest" cannot be swept: members share one set of output times' in err
+    assert not out.exists()

@@ -319,6 +319,13 @@ class Lagrangian(Backend):
         return Observation(hint / dx, mint / dx, float(b[-1]), float(b[0]),
                            mass_inflow_left=-below, mass_inflow_right=-above, native=native)
 
+    def boundary_volumes(self, state):
+        # observe's remap at the two ends only: the driver asks after every step.
+        b = state.b
+        cum = np.concatenate([[0.0], np.cumsum(self.volume / np.diff(b) * np.diff(b))])
+        ends = np.interp([self.problem.x_min, self.problem.x_max], b, cum, left=0.0, right=cum[-1])
+        return -float(ends[0]), -float(cum[-1] - ends[1])
+
     def check(self, state, t):
         b, u = state.b, state.u
         bad = ~np.isfinite(b) | ~np.isfinite(u)
