@@ -82,7 +82,7 @@ class Budget:
         obs = backend.observe(state)
         initial = float(np.sum(obs.h) * p.dx)
         inflow = {}
-        for side, x in (("left", p.x_min), ("right", p.x_max)):
+        for side in _SIDES:
             if getattr(p, side) == "inflow":
                 inflow[side] = p.inflow_state(side)
         budget = cls({"left": p.left, "right": p.right}, initial, {"left": p.x_min, "right": p.x_max},

@@ -271,8 +271,8 @@ def test_run_until_rest_writes_the_deposit(tmp_path, write_scene, capsys):
         in printed
     # Without rest by the safety end time: said on stderr and in the file.
     short = write_scene(scene_doc(DAM, output__t_max="2 s"), "short.toml")
-    assert main(["run", str(short), "-o", str(tmp_path / "short.nc")]) == 0
-    assert "avaflow1d: not at rest by the safety end time t = 2" in capsys.readouterr().err
+    assert main(["run", str(short), "-q", "-o", str(tmp_path / "short.nc")]) == 0
+    assert capsys.readouterr().err.startswith("avaflow1d: warning: not at rest by the safety end time t = 2")
     with xr.open_dataset(tmp_path / "short.nc") as ds:
         assert ds.attrs["run_stop_reason"] == "t_max" and np.isnan(ds.attrs["run_rest_time"])
 

@@ -36,7 +36,7 @@ WHERE = {"left": "upslope", "right": "downslope"}
 
 #: Examples per backend and property: within the CI budget by default; set
 #: AVAFLOW1D_HYPOTHESIS_EXAMPLES to search deeper.
-EXAMPLES = int(os.environ.get("AVAFLOW1D_HYPOTHESIS_EXAMPLES", "40"))
+EXAMPLES = int(os.environ.get("AVAFLOW1D_HYPOTHESIS_EXAMPLES", "100"))
 SETTINGS = dict(max_examples=EXAMPLES, derandomize=True, deadline=None, database=None, print_blob=False,
                 suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
 

@@ -102,9 +102,11 @@ def main(args):
         print(f"{ds.attrs['solver_name']}: {ds.sizes['x']} cells, t = {float(ds.time[-1]):.6g}, "
               f"{ds.attrs['run_steps']} steps, {ds.attrs['run_wall_time_s']:.2f} s; "
               f"{boundary_summary(ds.attrs, '' if unit == '1' else unit)}; wrote {', '.join(written)}")
-        if ds.attrs.get("run_stop_reason") in ("rest", "t_max"):
-            print(f"avaflow1d: {ds.attrs['run_message']}",
-                  file=sys.stdout if ds.attrs["run_stop_reason"] == "rest" else sys.stderr)
+        if ds.attrs.get("run_stop_reason") == "rest":
+            print(f"avaflow1d: {ds.attrs['run_message']}")
+    if ds.attrs.get("run_stop_reason") == "t_max":
+        # The last state is not a deposit: said even with --quiet.
+        print(f"avaflow1d: warning: {ds.attrs['run_message']}", file=sys.stderr)
     return status
 
 

@@ -418,7 +418,6 @@ def _solver(s, raw, setting):
 def _output(o, raw):
     times = o.get("times")
     every, until = o.get("every"), o.get("until")
-    rest_span, t_max = o.get("rest_span"), o.get("t_max")
     if until == "rest":
         return _output_until_rest(o, raw)
     for name in ("rest_span", "t_max"):

@@ -115,7 +115,6 @@ class Key:
     # -- conversion -------------------------------------------------------
     def convert(self, value, setting: Setting, where: str):
         """Return the bare magnitude of `value` or raise `SceneError`."""
-        kind = self.kind
         if self.words and isinstance(value, str):
             if value in self.words:
                 return value
