@@ -479,7 +479,8 @@ def format_table(diff):
     tol = diff.attrs["tolerance"]
     if diff.attrs.get("stop_note"):
         lines.append(diff.attrs["stop_note"])
-    verdict = "exceeds" if diff.attrs["max_difference"] > (0.0 if not np.isfinite(tol) else tol) else "within"
+    # The measure against the tolerance (a stop note above is a difference of its own).
+    verdict = "exceeds" if diff.attrs["max_difference"] > tol else "within"
     lines.append(f"{diff.attrs['compared_measure']}: {diff.attrs['max_difference']:.3e} "
                  f"({verdict} tolerance {tol:g})" if np.isfinite(tol) else
                  f"{diff.attrs['compared_measure']}: {diff.attrs['max_difference']:.3e}")
