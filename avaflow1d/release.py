@@ -27,6 +27,14 @@ class InitialProfile:
     def integrals(self, edges):
         raise NotImplementedError
 
+    def edge_thickness(self, x, sigma):
+        """Thickness at an edge x of the material, as the limit from inside.
+
+        sigma = +1 for a downslope edge (material at x-), -1 for an upslope one;
+        0 where h vanishes continuously there, the jump's height at a dam edge.
+        """
+        raise NotImplementedError
+
     def cell_averages(self, edges):
         """Exact averages of h and m over the cells between `edges`."""
         edges = np.asarray(edges, dtype=float)
@@ -56,6 +64,9 @@ class _Cap(InitialProfile):
         w = np.diff(edges)
         return h * w, m * w
 
+    def edge_thickness(self, x, sigma):
+        return 0.0
+
 
 
 class _Riemann(InitialProfile):
@@ -71,6 +82,9 @@ class _Riemann(InitialProfile):
 
     def u(self, x):
         return np.where(np.asarray(x) < self.rel.position, self.rel.left_u, self.rel.right_u)
+
+    def edge_thickness(self, x, sigma):
+        return float(self.rel.left_h if sigma > 0 else self.rel.right_h)
 
     def integrals(self, edges):
         r = self.rel
@@ -116,6 +130,10 @@ class _Table(InitialProfile):
         hi = np.bincount(owner, hp, minlength=len(edges) - 1)
         mi = np.bincount(owner, mp, minlength=len(edges) - 1)
         return hi, mi
+
+    def edge_thickness(self, x, sigma):
+        """The table's h at x from the side of the material (its own value at a point)."""
+        return float(self._inside(self.hp, np.array([float(x)]), -sigma)[0])
 
     def _inside(self, values, x, side):
         """Piecewise-linear values at x, one-sided at the table's ends (0 outside)."""

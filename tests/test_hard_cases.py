@@ -116,13 +116,6 @@ def test_dam_break_onto_a_dry_bed(solver):
 def test_outflow_boundary_accounts_for_the_mass(solver):
     doc = scene_doc(CAP, domain__x_max=16.0, domain__cells=90, boundaries__right="outflow",
                     output__times=[0.0, 3.0, 6.0])
-    if solver == "noc-ft":
-        # A tracked margin has no outflow: the run stops, naming the place, with
-        # everything up to there sound (docs/front_tracking.md).
-        with pytest.raises(SimulationFailed, match="tracked front reached x = .* enlarge the domain") as info:
-            run(doc, solver)
-        assert_sane(info.value.dataset)
-        return
     ds = run(doc, solver)
     assert_sane(ds)
     # What left through x_max is what the exact cap has beyond it.

@@ -9,6 +9,7 @@ import avaflow1d
 from avaflow1d.exact import exact_solution
 from avaflow1d.scene import load_scene_dict
 from avaflow1d.solvers import Problem, get_solver
+from avaflow1d.solvers.margins import locate
 from avaflow1d.solvers.noc_ft import (NocFtState, centroid, classify, crossing, lemma_weight, margin_fit,
                                       margin_source_weights, wedge_fraction)
 from conftest import CAP, SHOCK, scene_doc
@@ -170,10 +171,11 @@ def test_margins_on_faces_centres_and_in_nearly_empty_or_full_cells(where, x_min
 
 def test_initial_margin_on_a_face_is_in_the_inner_cell():
     scene = load_scene_dict(scene_doc(CAP, solver__name="noc-ft", domain__x_max=32.0, domain__cells=200))
-    backend = get_solver("noc-ft")(Problem.from_scene(scene), **scene.solver.options)
-    P, d = backend._locate(7.2, 1, 0)             # face between cells 44 and 45
+    dx = scene.domain.dx
+    x0 = scene.domain.x_min - 0.5 * dx            # padded centre 0 of the domain cells
+    P, d = locate(7.2, 1, x0, dx)                 # face between cells 44 and 45
     assert (P - 1, d) == (44, pytest.approx(0.16))
-    P, d = backend._locate(0.8, -1, 0)
+    P, d = locate(0.8, -1, x0, dx)
     assert (P - 1, d) == (5, pytest.approx(0.16))
 
 
@@ -248,16 +250,22 @@ def test_contracting_avalanche():
 
 
 @pytest.mark.parametrize("side", ["front", "tail"])
-def test_margin_reaching_a_boundary_stops_the_run_with_a_message(side):
+def test_margin_reaching_an_open_boundary_leaves_and_the_run_goes_on(side):
+    """The material leaves through the boundary with the exact budget; the margin that
+    reached it is captured from then on, and the run says so."""
     if side == "front":
         scene, ds = run_ft(domain__x_max=14.0, output__times=[0.0, 1.0, 4.0])
     else:
-        scene, ds = run_ft(domain__x_min=0.5, release__velocity=-1.0, topography__inclination=30.0,
+        scene, ds = run_ft(domain__x_min=0.2, release__velocity=-1.0, topography__inclination=30.0,
                            output__times=[0.0, 1.0, 4.0])
-    assert ds.attrs["run_status"] == "failed"
-    message = ds.attrs["run_message"]
-    assert f"tracked {side}" in message and "no outflow" in message and "enlarge the domain" in message
-    assert budget_ok(ds) and float(ds.h.min()) >= 0.0        # everything up to there is sound
+    assert ds.attrs["run_status"] == "success", ds.attrs.get("run_message")
+    assert budget_ok(ds) and float(ds.h.min()) >= 0.0
+    crossed = ds.mass_inflow_right if side == "front" else ds.mass_inflow_left
+    assert float(crossed[-1]) < 0.0                          # material left
+    assert f"{side} reached the" in ds.attrs["front_tracking"]
+    assert np.isnan(float(ds[f"u_{side}"][-1]))               # no longer tracked
+    other = "tail" if side == "front" else "front"
+    assert np.isfinite(float(ds[f"u_{other}"][-1]))           # the other one still is
 
 
 def test_release_without_vacuum_runs_as_plain_noc():

@@ -194,6 +194,7 @@ def _global_attributes(scene, backend, record):
         "run_rejected_steps": int(record.rejected),
         "run_wall_time_s": float(record.wall_time),
     }
+    attrs.update(backend.run_attributes())
     if record.last_good:
         attrs["run_last_good_time"] = float(record.times[-1])
     if not scene.physical:

@@ -180,6 +180,10 @@ class Backend:
     def check(self, state, t):
         """Raise `SimulationFailed` if the state is broken (NaN, h < 0, ...)."""
 
+    def run_attributes(self) -> dict:
+        """Global Dataset attributes the backend adds about the run (name -> str)."""
+        return {}
+
     def steps_per_call(self) -> int:
         """Elementary steps taken by one `step` (2 for the staggered scheme)."""
         return 1
