@@ -167,15 +167,23 @@ def test_pile_against_an_upslope_wall_gets_a_tail_when_it_leaves_the_wall():
 
 
 RECONSTRUCTIONS = ["minmod", "mc", "vanleer", "superbee", "central", "weno2", "weno3", "central3"]
+#: With the default margin_band = 0 these limiters put a margin of the 100-cell cap
+#: more than a cell off at t = 8: minmod's tail +2.52 dx, superbee's front -2.36 dx
+#: and tail -6.05 dx (docs/front_tracking.md, "Every reconstruction").
+COARSE_OFF = {"minmod", "superbee"}
 
 
+@pytest.mark.parametrize("band", [6, 0])
 @pytest.mark.parametrize("reconstruction", RECONSTRUCTIONS)
-def test_every_reconstruction_tracks_the_coarse_cap(reconstruction):
+def test_every_reconstruction_tracks_the_coarse_cap(reconstruction, band, request):
     """Table I's cap at 100 cells: both margins within 1 dx of exact at t = 8; at 50
     cells it runs to t = 8 (there the front reaches the domain's end and leaves)."""
+    if band == 0 and reconstruction in COARSE_OFF:
+        request.applymarker(pytest.mark.xfail(strict=True, reason="a margin more than 1 dx off "
+                                              "without the MC band (margin_band = 0, the default)"))
     for cells, tol in ((100, 1.0), (50, None)):
         doc = scene_doc(CAP, solver__name="noc-ft", domain__cells=cells, solver__reconstruction=reconstruction,
-                        output__times=[0.0, 4.0, 8.0])
+                        solver__margin_band=band, output__times=[0.0, 4.0, 8.0])
         scene = load_scene_dict(doc)
         ds = avaflow1d.run(scene)
         assert budget(ds) <= 1e-12 and float(ds.h.min()) >= 0.0

@@ -45,14 +45,8 @@ SETTINGS = dict(max_examples=EXAMPLES, derandomize=True, deadline=None, database
 #: example below (the minimal one the search found), so the verdict does not depend
 #: on the number of examples.
 KNOWN = {
-    ("noc", "free"): "a free end copies the boundary cell into the ghosts, so material moving "
-                     "inward enters from nothing (FREE_ENTERS)",
-    ("noc-ft", "free"): "an untracked release (a dam break reaching x_min) runs as noc, whose free "
-                        "end lets material in (FREE_ENTERS)",
     ("lagrangian", "free"): "material that left through a free end is still moved and comes back "
                             "(LAGRANGIAN_REENTERS)",
-    ("noc", "wall"): "with the central reconstruction a cap touching an upslope wall gains mass "
-                     "through it (WALL_LEAK_CENTRAL)",
     ("lagrangian", "wall"): "a wall the release does not touch is a free margin: the cap slides "
                             "through it (LAGRANGIAN_WALL)",
     ("noc", "rest"): "a resting pile's h creeps with m = 0 where the reconstruction has kinks "

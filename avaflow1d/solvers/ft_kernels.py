@@ -62,11 +62,13 @@ q(s) = a s + b s^2 fitted to the inner cells, the number of inner cells (0-2) th
 fit had, and the kind (`KIND_EDGE`, `KIND_FAN`)."""
 
 Update = namedtuple("Update", ("x", "u", "case", "inner_new", "outer_new", "margin_new",
-                               "h_in", "m_in", "h_out", "m_out", "part_in", "part_out"))
+                               "h_in", "m_in", "h_out", "m_out", "part_in", "part_out",
+                               "trial_in", "trial_out", "limit_in", "limit_out"))
 """The tracking update of one margin: new position x and (lab) velocity u, the case
 (1-4), the new indices of the inner and outer new cells and which of them is the new
 margin cell, their contents (lab momentum) and the inner new cell's parts from the
-inner cell and from the margin cell."""
+inner cell and from the margin cell; the outward momenta before the friction
+threshold and its limits (for the rest test)."""
 
 
 @njit(cache=True)
@@ -213,12 +215,14 @@ def _acceleration(mg, coef, x0, dx, has_resist, has_u2):
 
 @njit(cache=True)
 def _update(mg, hh, mm, dh, dm, beta, hs, ms, fh, parity, dt, v, acc, alpha, coef, x0, dx, fto,
-            ftf, has_resist, has_u2, h_dry):
+            ftf, has_resist, has_u2, h_dry, kmode):
     """(72)-(74) for a margin moving with outward speed v and acceleration acc.
 
     hh, mm, dh, dm, beta, hs, ms, fh are the substep's padded arrays (fh the
     interior mass flux after the draining limiter); alpha the part (75) of the
-    margin cell's content beyond its centre.  Returns an `Update`.
+    margin cell's content beyond its centre.  kmode 0 takes the predictor's K at
+    the inner node and K_act at the face; 1 and 2 take K_act or K_pass at both
+    (the two ends of the K range of a cell at rest).  Returns an `Update`.
     """
     lam = dt / dx
     s, P = mg.sigma, mg.P
@@ -236,7 +240,12 @@ def _update(mg, hh, mm, dh, dm, beta, hs, ms, fh, parity, dt, v, acc, alpha, coe
         h_t = max(mg.a * s_face + mg.b * s_face * s_face, 0.0) if case != 1 else 0.0
     else:
         h_t = 2.0 * h_P * dx / (mg.d * mg.d) * s_face if case != 1 else 0.0
-    beta_face = coef[K.CENTRE, K.BETA_ACT, P]
+    beta_face = coef[K.CENTRE, K.BETA_PASS if kmode == 2 else K.BETA_ACT, P]
+    beta1 = beta[i1]
+    if kmode == 1:
+        beta1 = coef[K.CENTRE, K.BETA_ACT, i1]
+    elif kmode == 2:
+        beta1 = coef[K.CENTRE, K.BETA_PASS, i1]
     if mg.kind == KIND_FAN:
         # Behind a rarefaction tip the invariant u + 2 sqrt(beta h) is the margin's velocity.
         u_t = mg.u + tau * acc - 2.0 * math.sqrt(beta_face * h_t)
@@ -249,7 +258,7 @@ def _update(mg, hh, mm, dh, dm, beta, hs, ms, fh, parity, dt, v, acc, alpha, coe
     hs1, ms1 = hs[i1], ms[i1]
     us1 = _vel(hs1, ms1, h_dry)
     fh1 = s * fh[i1]
-    fm1 = fh[i1] * us1 + 0.5 * beta[i1] * hs1 * hs1
+    fm1 = fh[i1] * us1 + 0.5 * beta1 * hs1 * hs1
     drive1 = s * coef[K.CENTRE, K.DRIVE, i1]
 
     half_h = 0.5 * hh[i1] + s * 0.125 * dh[i1]
@@ -285,6 +294,8 @@ def _update(mg, hh, mm, dh, dm, beta, hs, ms, fh, parity, dt, v, acc, alpha, coe
         res_out = outer
     m_in = half_m + (1.0 - alpha) * m_P + lam * fm1 - dt_t / dx * f_t + src_in
     m_out = alpha * m_P + dt_t / dx * f_t + src_out
+    trial_in, trial_out = m_in, m_out
+    lim_in = lim_out = 0.0
     if has_resist:
         r1 = _resist(coef, i1, abs(us1), has_resist, has_u2)
         rf = _resist(coef, P, abs(u_t), has_resist, has_u2)
@@ -292,8 +303,9 @@ def _update(mg, hh, mm, dh, dm, beta, hs, ms, fh, parity, dt, v, acc, alpha, coe
             lim_in = max(res_in0 * r1 - res_in1 * rf, 0.0) / dx
         else:
             lim_in = res_in0 * r1
+        lim_out = res_out * rf
         m_in = _friction(m_in, lim_in)
-        m_out = _friction(m_out, res_out * rf)
+        m_out = _friction(m_out, lim_out)
 
     # As in the interior corrector: a thin cell's velocity is bounded by the largest
     # wave speed of what it was made of (here the inner node, the face and the margin).
@@ -319,12 +331,13 @@ def _update(mg, hh, mm, dh, dm, beta, hs, ms, fh, parity, dt, v, acc, alpha, coe
             part_out += h_out
             h_in, m_in, h_out, m_out = h_in + h_out, m_in + m_out, 0.0, 0.0
     return Update(s * xi_new, s * (mg.u + dt * acc), case, inner_new, outer_new, margin_new,
-                  h_in, s * m_in, h_out, s * m_out, half_h, part_out)
+                  h_in, s * m_in, h_out, s * m_out, half_h, part_out, trial_in, trial_out, lim_in,
+                  lim_out)
 
 
 @njit(cache=True)
 def _resting(mg, hh, mm, dh, dm, beta, hs, ms, fh, parity, dt, coef, x0, dx, fto, ftf, rest_old,
-             has_rest_old, has_resist, has_u2, h_dry):
+             has_rest_old, has_resist, has_u2, h_dry, switching):
     """The update of a margin whose material is at rest, if friction holds it.
 
     Returns (held, update, rest_slope): the margin is tried as staying where it
@@ -334,7 +347,7 @@ def _resting(mg, hh, mm, dh, dm, beta, hs, ms, fh, parity, dt, coef, x0, dx, fto
     """
     s, P = mg.sigma, mg.P
     i1 = P - s
-    empty = Update(0.0, 0.0, 0, 0, 0, 0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    empty = Update(0.0, 0.0, 0, 0, 0, 0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     if not (mg.u == 0.0 and mg.u_s == 0.0 and mm[P] == 0.0 and mm[i1] == 0.0 and ms[i1] == 0.0):
         return False, empty, 0.0
     alpha = _fraction(mg, fto[FTI_FACE] == 1)
@@ -346,9 +359,21 @@ def _resting(mg, hh, mm, dh, dm, beta, hs, ms, fh, parity, dt, coef, x0, dx, fto
         outer = min(max(0.5 * h_P + s * 0.125 * rest_old[P - 1], 0.0), h_P)
         alpha = outer / h_P
     r = _update(mg, hh, mm, dh, dm, beta, hs, ms, fh, parity, dt, 0.0, 0.0, alpha, coef, x0, dx,
-                fto, ftf, has_resist, has_u2, h_dry)
+                fto, ftf, has_resist, has_u2, h_dry, 0)
     if r.m_in != 0.0 or r.m_out != 0.0:
-        return False, empty, 0.0
+        if not switching:
+            return False, empty, 0.0
+        # At rest the earth pressure may be anything between K_act and K_pass: held
+        # if some K in that range lets friction hold both cells (as in the interior).
+        ra = _update(mg, hh, mm, dh, dm, beta, hs, ms, fh, parity, dt, 0.0, 0.0, alpha, coef, x0, dx,
+                     fto, ftf, has_resist, has_u2, h_dry, 1)
+        rp = _update(mg, hh, mm, dh, dm, beta, hs, ms, fh, parity, dt, 0.0, 0.0, alpha, coef, x0, dx,
+                     fto, ftf, has_resist, has_u2, h_dry, 2)
+        if not (K._held(ra.trial_in, rp.trial_in, max(ra.limit_in, rp.limit_in))
+                and K._held(ra.trial_out, rp.trial_out, max(ra.limit_out, rp.limit_out))):
+            return False, empty, 0.0
+        r = Update(r.x, r.u, r.case, r.inner_new, r.outer_new, r.margin_new, r.h_in, 0.0, r.h_out,
+                   0.0, r.part_in, r.part_out, r.trial_in, r.trial_out, r.limit_in, r.limit_out)
     return True, r, s * 4.0 * (r.part_out - r.part_in)
 
 
@@ -438,7 +463,7 @@ def _margin_slopes(hh, mm, dh, dm, ch, cm, quadratic, margins, other, cls, nm, r
                         break
                     a = w[i] - w[i - 1]
                     b = w[i + 1] - w[i]
-                    if s > 0:
+                    if s > 0:    # MC behind a front, van Leer (smoother) behind a tail
                         d_[i] = _minmod2(2.0 * a, _minmod2(0.5 * (a + b), 2.0 * b))
                     else:
                         d_[i] = 2.0 * a * b / (a + b) if a * b > 0.0 else 0.0
@@ -511,6 +536,7 @@ def ft_substep(h, m, parity, rest, has_rest, marg, nm, t, coef, iopt, fopt, fto,
     eps = fopt[K.FOPT_WENO_EPS]
     has_resist = iopt[K.IOPT_RESIST] != 0
     has_u2 = iopt[K.IOPT_U2] != 0
+    switching = iopt[K.IOPT_SWITCHING] != 0
     W = ftf[FTF_RIEMANN]
     x_min = ftf[FTF_XMIN]
     n = len(h)
@@ -601,20 +627,20 @@ def ft_substep(h, m, parity, rest, has_rest, marg, nm, t, coef, iopt, fopt, fto,
         status, h3, m3, r3, a3, marg3, sp3, ok = _finish(
             margins, nm, marg, hh, mm, dh, dm, beta, hs, ms2, fh2, h2, m2, r2, a2, parity, dt, t,
             coef, x0, dx, fto, ftf, rest, has_rest, has_resist, has_u2, h_dry, lam_cfl, x_min, W,
-            held, True)
+            held, True, switching)
         if status == OK and ok:
             return OK, h3, m3, r3, a3, l2, g2, marg3, 0.0
     status, h_new, m_new, rest_new, any_rest, marg_new, speed, ok = _finish(
         margins, nm, marg, hh, mm, dh, dm, beta, hs, ms, fh, h_new, m_new, rest_new, any_rest,
         parity, dt, t, coef, x0, dx, fto, ftf, rest, has_rest, has_resist, has_u2, h_dry, lam_cfl,
-        x_min, W, held, False)
+        x_min, W, held, False, switching)
     return status, h_new, m_new, rest_new, any_rest, left, right, marg_new, speed
 
 
 @njit(cache=True)
 def _finish(margins, nm, marg, hh, mm, dh, dm, beta, hs, ms, fh, h_new, m_new, rest_new, any_rest,
             parity, dt, t, coef, x0, dx, fto, ftf, rest, has_rest, has_resist, has_u2, h_dry,
-            lam_cfl, x_min, W, held, retry):
+            lam_cfl, x_min, W, held, retry, switching):
     """The tracking update of every margin after the corrector, the vacuum, the
     rest splits, the narrow-fan overwrite and the margin cells' momentum."""
     h_new = h_new.copy()
@@ -630,7 +656,7 @@ def _finish(margins, nm, marg, hh, mm, dh, dm, beta, hs, ms, fh, h_new, m_new, r
         mg = margins[k]
         s = mg.sigma
         done, r, rslope = _resting(mg, hh, mm, dh, dm, beta, hs, ms, fh, parity, dt, coef, x0, dx,
-                                   fto, ftf, rest, has_rest, has_resist, has_u2, h_dry)
+                                   fto, ftf, rest, has_rest, has_resist, has_u2, h_dry, switching)
         if retry and held[k]:
             oth = (mg.P - parity if s < 0 else mg.P - 1 - parity) - s
             if not (done and r.x == s * mg.xi and 0 <= oth < nn and m_new[oth] == 0.0):
@@ -651,7 +677,7 @@ def _finish(margins, nm, marg, hh, mm, dh, dm, beta, hs, ms, fh, h_new, m_new, r
                 return REJECT, h_new, m_new, rest_out, any_rest, marg_new, abs(v), False
             r = _update(mg, hh, mm, dh, dm, beta, hs, ms, fh, parity, dt, v, acc,
                         _fraction(mg, fto[FTI_FACE] == 1), coef, x0, dx, fto, ftf, has_resist,
-                        has_u2, h_dry)
+                        has_u2, h_dry, 0)
         for idx, hv, mv in ((r.inner_new, r.h_in, r.m_in), (r.outer_new, r.h_out, r.m_out)):
             if 0 <= idx < nn:
                 h_new[idx] = hv
@@ -705,6 +731,11 @@ def _finish(margins, nm, marg, hh, mm, dh, dm, beta, hs, ms, fh, h_new, m_new, r
         in_fan = kind == KIND_FAN and math.isfinite(marg[k, MF_T0]) and \
             fan_width(t - marg[k, MF_T0], marg[k, MF_HE], marg[k, MF_BETA]) < W * dx
         if fto[FTI_MOMENTUM] != 0 or in_fan or not (0 <= j < nn and h_new[j] > 0.0):
+            continue
+        if kind == KIND_EDGE and fits[k, 3] == 0.0 and fits[k, 4] == 0.0:
+            # Material at rest behind the margin: the margin cell keeps the momentum
+            # its update gave it (a fitted velocity of 0 would let an edge that
+            # friction does not hold move without momentum, docs/rest.md, 3).
             continue
         if kind == KIND_FAN:
             beta_m = _interp(coef, K.CENTRE, K.BETA_ACT, marg_new[k, MF_X], x0, dx)
@@ -763,5 +794,7 @@ def ft_step(h, m, rest, has_rest, marg, nm, t, coef0, coef1, iopt, fopt, fto, ft
                                                      iopt, fopt, fto, ftf, half)
     if st != OK:
         return st, h1, m1, r1, a1, l1, g1, mg1, sp, 1
-    return OK, h2, m2, r2, a2, l1 + l2, g1 + g2, mg2, 0.0, 2
+    # An open end lets material leave, never enter (docs/numerics.md, "Boundaries").
+    left, right = K.no_entry(h2, m2, r2, l1 + l2, g1 + g2, iopt, fopt)
+    return OK, h2, m2, r2, a2, left, right, mg2, 0.0, 2
 

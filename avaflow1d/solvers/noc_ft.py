@@ -104,8 +104,10 @@ class NocFt(Noc):
         Key("empty_fraction", "number", 0.02, "A new margin cell narrower than this fraction of dx "
             "hands its content to its inner neighbour (the margin itself does not move).",
             minimum=0.0, maximum=0.5),
-        Key("margin_band", "int", 6, "Cells behind each margin cell where the limited linear "
-            "reconstructions (minmod, vanleer, superbee, weno2) are replaced by MC slopes.",
+        Key("margin_band", "int", 0, "Cells behind the margin cells of a spreading body where the "
+            "limited linear reconstructions (minmod, vanleer, superbee, weno2) are replaced by MC "
+            "slopes (van Leer behind a tail); 6 keeps coarse margins within a cell, 0 (default) "
+            "keeps the interior reconstruction everywhere (docs/front_tracking.md).",
             minimum=0, maximum=20),
         Key("riemann_cells", "number", 8.0, "A margin born at finite depth follows the exact "
             "dry-bed Riemann solution until its rarefaction spans this many cells.",
@@ -308,8 +310,17 @@ class NocFt(Noc):
         """The two substeps one by one: a body narrower than three cells is advanced
         as a similarity cap (`_short_step`)."""
         half = 0.5 * dt
+        start = state
         for _ in range(2):
             state = self._substep(state, half)
+        # An open end lets material leave, never enter (docs/numerics.md, "Boundaries").
+        h, m = state.h.copy(), state.m.copy()
+        rest = np.full(len(h), np.nan) if state.rest is None else state.rest.copy()
+        left, right = self._k.no_entry(h, m, rest, state.inflow_left - start.inflow_left,
+                                       state.inflow_right - start.inflow_right, self._iopt, self._fopt)
+        state = replace(state, h=h, m=m, inflow_left=start.inflow_left + left,
+                        inflow_right=start.inflow_right + right,
+                        rest=None if np.isnan(rest).all() else rest)
         return self._summarise(self._topology(state, None))
 
     def _substep(self, state, dt):
@@ -422,7 +433,7 @@ class NocFt(Noc):
         return self._separations(state, state.margins)
 
     def _merge_empty_resting(self, state, before):
-        """A margin that slid in front of material at rest moves onto its inner face.
+        """A margin that slid back into material at rest moves onto its inner face.
 
         When the friction test of the resting update (docs/rest.md, section 3) does
         not hold a margin whose material is at rest, the margin moves but its cells
@@ -440,9 +451,10 @@ class NocFt(Noc):
         x0 = p.x_min - 0.5 * dx
         changed = False
         for j in range(len(marg)):
-            if marg[j, F.MF_X] == before[j, F.MF_X] or marg[j, F.MF_SIGMA] != before[j, F.MF_SIGMA]:
-                continue
             s = int(marg[j, F.MF_SIGMA])
+            # Only a margin that retreated into its deposit (a sliver sliding back).
+            if s * (marg[j, F.MF_X] - before[j, F.MF_X]) >= 0.0 or before[j, F.MF_SIGMA] != s:
+                continue
             P, d = _geometry.locate(marg[j, F.MF_X], s, x0, dx)
             c = P - 1
             i1, i2 = c - s, c - 2 * s
