@@ -12,7 +12,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ..errors import SimulationFailed, StepRejected
+from ..errors import OptionError, SimulationFailed, StepRejected
 from ..scene.schema import Key
 from .base import Backend, Observation
 from .reconstruct import SLOPES, WENO_EPS
@@ -149,9 +149,14 @@ class Noc(Backend):
             "[default: 1e-3 x largest initial thickness].", minimum=0.0, exclusive_minimum=True),
         Key("k_rest", "choice", "active", "Earth pressure where du/dx = 0 (switching only).",
             choices=("active", "passive")),
+        Key("order", "int", 2, "Order of the scheme: 2 (the schemes above), or 3 (central WENO "
+            "quadratics, Cauchy-Kovalevskaya predictor, Simpson quadrature; reconstruction weno3, "
+            "its default, or central3; noc only; docs/third_order.md).", minimum=2, maximum=3),
     )
 
     def __init__(self, problem, **options):
+        if options.get("order") == 3 and "reconstruction" not in options:
+            options = {**options, "reconstruction": "weno3"}
         super().__init__(problem, **options)
         p = problem
         o = self.options
@@ -217,6 +222,31 @@ class Noc(Backend):
         self._no_rest = np.empty(1)
         # Subclasses that patch a hook run the substep piece by piece.
         self._fused = all(getattr(type(self), name) is own for name, own in _OWN_HOOKS.items())
+        self._k3 = self._order3() if o.get("order", 2) == 3 else None
+
+    def _order3(self):
+        """Option and coefficient arrays of the third-order step (`kernels3`), or refuse."""
+        from . import kernels3
+
+        o = self.options
+        if o["reconstruction"] not in ("weno3", "central3"):
+            raise OptionError("solver.reconstruction", f"{o['reconstruction']!r} is not available with "
+                              "solver.order = 3 (use weno3 or central3: the third-order step needs "
+                              "quadratics)")
+        if o["predictor"] != "jacobian":
+            raise OptionError("solver.predictor", "'jacobian-free' is not available with solver.order "
+                              "= 3 (its predictor is a Cauchy-Kovalevskaya expansion)")
+        if not self._fused:
+            raise OptionError("solver.order", f"3 is not available with solver {self.name!r} yet (its "
+                              "margin treatment is second order); use noc")
+        self._iopt3, self._fopt3 = kernels3.options(self._iopt, self._fopt,
+                                                    o["reconstruction"] == "central3")
+        p, dx = self.problem, self.dx
+        self._coef3 = [kernels3.coefficients(
+            self.physics, p.x_min + (0.5 if parity == 0 else 0.0) * dx + (np.arange(p.cells + parity + 2)
+                                                                           - 1) * dx, dx)
+            for parity in (0, 1)]
+        return kernels3
 
     # -- fixed point sets ------------------------------------------------------
     def _point_sets(self, parity):
@@ -256,9 +286,14 @@ class Noc(Backend):
                 raise self._rejected(half, speed)
             return self._substep(mid, half)
         rest = state.rest
-        status, h, m, rest, any_rest, left, right, speed = self._k.step(
-            state.h, state.m, self._no_rest if rest is None else rest, rest is not None,
-            self._coef_array[0], self._coef_array[1], self._iopt, self._fopt, dt)
+        if self._k3 is not None:
+            status, h, m, rest, any_rest, left, right, speed = self._k3.step(
+                state.h, state.m, self._no_rest if rest is None else rest, rest is not None,
+                self._coef3[0], self._coef3[1], self._iopt3, self._fopt3, dt)
+        else:
+            status, h, m, rest, any_rest, left, right, speed = self._k.step(
+                state.h, state.m, self._no_rest if rest is None else rest, rest is not None,
+                self._coef_array[0], self._coef_array[1], self._iopt, self._fopt, dt)
         if status:
             raise self._rejected(0.5 * dt, speed)
         return NocState(h, m, 0, state.inflow_left + left, state.inflow_right + right,
@@ -303,9 +338,11 @@ class Noc(Backend):
         if not self._fused:
             return self._correct(self._predict(state, dt), dt)
         rest = state.rest
-        h, m, rest, any_rest, left, right = self._k.substep(
+        k, coef, iopt, fopt = ((self._k3, self._coef3, self._iopt3, self._fopt3) if self._k3 is not None
+                               else (self._k, self._coef_array, self._iopt, self._fopt))
+        h, m, rest, any_rest, left, right = k.substep(
             state.h, state.m, state.parity, self._no_rest if rest is None else rest, rest is not None,
-            self._coef_array[state.parity], self._iopt, self._fopt, dt)
+            coef[state.parity], iopt, fopt, dt)
         return NocState(h, m, 1 - state.parity, state.inflow_left + left, state.inflow_right + right,
                         rest if any_rest else None)
 

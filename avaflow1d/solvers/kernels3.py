@@ -1,0 +1,576 @@
+"""Compiled kernels of the third-order staggered scheme (``solver.order = 3``).
+
+The step is the staggered central scheme of `avaflow1d.solvers.kernels` with every
+second-order ingredient replaced by a third-order one (docs/third_order.md):
+
+- `reconstruct`: central WENO quadratics R_j(y) = c0 + c1 y + c2 y^2
+  (y = (x - x_j)/dx) with the smoothness switch on the weights, the positivity
+  scaling of h and the resting split;
+- `predict`: point values at the cell centre and at both faces of every cell at
+  t, t + dt/2 and t + dt, by a Cauchy-Kovalevskaya expansion to second order in
+  time, with Coulomb friction as a threshold;
+- `new_contents`: the exact averages of the quadratics over the staggered cells;
+- `correct`: the staggered update with Simpson's rule in time for the fluxes
+  and in time and space for the sources, the draining limiter, the friction
+  threshold on the whole momentum update, the velocity bound, the resting split,
+  the boundary budget and the cut-off.
+
+`substep` chains them; `step` takes the pair of substeps of one `Noc` step.  Ghost
+cells, the choice of K per cell, the cut-off and the largest wave speed are the
+functions of `kernels` (`pad`, `cutoff`, `max_speed`), called, not copied.
+
+Options are the integer and float arrays of `kernels` extended by the entries
+below (`options`); coefficients are one array ``coef[set, field, cell]`` with the
+sets `C`, `L`, `R` (values at the centre and the left and right faces of each
+padded cell) and their first (`C_X` ...) and second (`C_XX` ...) x-derivatives, and
+the fields `BETA_ACT`, `BETA_PASS`, `DRIVE`, `RESIST`, `RESIST_U2` (`coefficients`).
+Set 0 and fields 0, 1 are laid out as in `kernels`, so `kernels.max_speed` reads
+this array too.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from . import kernels as k
+from .kernels import _choose_beta, _friction, _velocity, cutoff, max_speed, pad
+
+__all__ = ["options", "coefficients", "reconstruct", "cweno3", "predict", "new_contents",
+           "correct", "substep", "step", "half_contents", "point_value"]
+
+# Integer options beyond those of `kernels`.
+IOPT_LINEAR = k.IOPT_SIZE          # 1: linear (optimal) weights (central3); 0: CWENO3 with the switch
+IOPT_SIZE = k.IOPT_SIZE + 1
+# Float options beyond those of `kernels`.
+FOPT_EPS = k.FOPT_SIZE             # regularisation of the nonlinear weights, relative to sum(IS)
+FOPT_SWITCH = k.FOPT_SIZE + 1      # sigma_0 of the smoothness switch
+FOPT_SIZE = k.FOPT_SIZE + 2
+
+#: Default relative regularisation of the nonlinear weights.
+EPS_REL = 1e-6
+#: Default threshold sigma_0 of the smoothness switch.
+SWITCH = 0.5
+
+# Coefficient sets: position (centre, left face, right face) + 3 x derivative order.
+C, L, R = 0, 1, 2
+C_X, L_X, R_X = 3, 4, 5
+C_XX, L_XX, R_XX = 6, 7, 8
+SETS = 9
+# Fields.
+BETA_ACT, BETA_PASS, DRIVE, RESIST, RESIST_U2 = range(5)
+FIELDS = 5
+#: Offsets y of the positions C, L, R of the predicted point values (units of dx).
+OFFSETS = (0.0, -0.5, 0.5)
+
+assert C == k.CENTRE and BETA_ACT == k.BETA_ACT and BETA_PASS == k.BETA_PASS
+
+_WALL = k.SIDE["wall"]
+
+
+# -- set-up (plain Python: called once per backend) ----------------------------------
+
+def options(iopt, fopt, linear, eps_rel=None, switch=None):
+    """The option arrays of `kernels` extended by the entries of this module."""
+    eps_rel = EPS_REL if eps_rel is None else eps_rel
+    switch = SWITCH if switch is None else switch
+    i3 = np.zeros(IOPT_SIZE, np.int64)
+    i3[:len(iopt)] = iopt
+    i3[IOPT_LINEAR] = bool(linear)
+    f3 = np.zeros(FOPT_SIZE)
+    f3[:len(fopt)] = fopt
+    f3[FOPT_EPS], f3[FOPT_SWITCH] = eps_rel, switch
+    return i3, f3
+
+
+def coefficients(physics, centres, dx):
+    """``coef[set, field, cell]`` at the padded `centres` (see the module docstring).
+
+    x-derivatives are central differences over dx/4 (second order): they enter the
+    predictor multiplied by dt, so their error is of third order in the step.  On a
+    plane they are 0 exactly.
+    """
+    centres = np.asarray(centres, float)
+    q = dx / 4.0
+    values = {}
+    for i in range(-3, 4):
+        c = physics.coefficients(centres + i * q)
+        fields = (c.beta_act, c.beta_pass, c.drive, c.resist, c.resist_u2)
+        values[i] = np.array([np.zeros_like(centres) if f is None else np.asarray(f, float)
+                              for f in fields])
+    coef = np.zeros((SETS, FIELDS, len(centres)))
+    for p, mid in ((C, 0), (L, -2), (R, 2)):
+        lo, at, hi = values[mid - 1], values[mid], values[mid + 1]
+        coef[p] = at
+        coef[p + 3] = (hi - lo) / (2.0 * q)
+        coef[p + 6] = (hi - 2.0 * at + lo) / (q * q)
+    return coef
+
+
+# -- reconstruction --------------------------------------------------------------------
+
+@njit(cache=True, error_model="numpy")
+def cweno3(w, linear, eps_rel, switch, out):
+    """Central WENO quadratics of cells 1 .. len(w)-2 of the averages w, into out[0:3].
+
+    out[0], out[1], out[2] are c0, c1, c2 of R_j(y) = c0 + c1 y + c2 y^2 (each keeps
+    the cell average).  The weights are omega = C + theta (omega_nl - C): C the
+    optimal weights (1/4, 1/4, 1/2), omega_nl the nonlinear ones with indicators
+    scaled by their sum, theta = min(1, (sigma/switch)^2) with the dimensionless
+
+        sigma_j = max(|D_{j+1} - D_j|, |D_j - D_{j-1}|) / max(|D_{j-1}|, |D_j|, |D_{j+1}|)
+
+    of the second differences D: O(dx) where the data are smooth (0 on a
+    parabola, also at its crest), O(1) at jumps and kinks (docs/third_order.md).
+    """
+    n = len(w) - 2
+    d2 = np.empty(n)
+    for i in range(n):
+        d2[i] = w[i + 2] - 2.0 * w[i + 1] + w[i]
+    for i in range(n):
+        a = w[i + 1] - w[i]
+        b = w[i + 2] - w[i + 1]
+        d = d2[i]
+        wl, wr, wc = 0.25, 0.25, 0.5
+        if not linear:
+            dl = d2[i - 1] if i > 0 else d
+            dr = d2[i + 1] if i < n - 1 else d
+            top = max(abs(dl), max(abs(d), abs(dr)))
+            theta = 0.0
+            if top > 0.0:
+                sigma = max(abs(dr - d), abs(d - dl)) / top
+                theta = min(1.0, (sigma / switch) ** 4)
+            if theta > 0.0:
+                isl = a * a
+                isr = b * b
+                isc = (13.0 / 3.0) * d * d + 0.25 * (a + b) * (a + b)
+                total = isl + isr + isc
+                if total > 0.0:
+                    # Indicators relative to their sum: the weights are then
+                    # invariant under scaling of w (no absolute eps).
+                    al = 0.25 / (eps_rel + isl / total) ** 2
+                    ar = 0.25 / (eps_rel + isr / total) ** 2
+                    ac = 0.5 / (eps_rel + isc / total) ** 2
+                    s = al + ar + ac
+                    wl = 0.25 + theta * (al / s - 0.25)
+                    wr = 0.25 + theta * (ar / s - 0.25)
+                    wc = 0.5 + theta * (ac / s - 0.5)
+        out[0, i] = w[i + 1] - wc * d / 12.0
+        out[1, i] = wl * a + wr * b + wc * 0.5 * (a + b)
+        out[2, i] = wc * d
+
+
+@njit(cache=True, error_model="numpy")
+def _minimum(c0, c1, c2):
+    """Minimum of c0 + c1 y + c2 y^2 over -1/2 <= y <= 1/2."""
+    lo = min(c0 - 0.5 * c1 + 0.25 * c2, c0 + 0.5 * c1 + 0.25 * c2)
+    if c2 > 0.0:
+        y = -c1 / (2.0 * c2)
+        if -0.5 < y < 0.5:
+            lo = min(lo, c0 - 0.25 * c1 * c1 / c2)
+    return lo
+
+
+@njit(cache=True, error_model="numpy")
+def reconstruct(hp, mp, rest, has_rest, iopt, fopt):
+    """Quadratics of h and m on the padded cells 1 .. n+2 (ghosts from `kernels.pad`).
+
+    Returns rc with rc[0] the coefficients (c0, c1, c2) of h and rc[1] those of m,
+    shape (2, 3, len(hp) - 2).  Beyond `cweno3`:
+
+    - positivity: where R_h dips below 0 in its cell, both quadratics are scaled
+      about their averages until min R_h = 0 (Zhang & Shu 2010; keeps the average
+      and the order);
+    - near a dry cell (scaled, or a neighbour with h <= h_dry), m = u_j R_h with
+      the cell's mean velocity u_j = m_j/h_j: the average is kept and the point
+      velocities stay bounded where h is tiny;
+    - resting cells (``rest[j]`` not NaN, docs/rest.md) take c1 = rest[j],
+      c2 = 0 for h and m = 0, which splits them back into the halves they were
+      made of.
+    """
+    Lc = len(hp) - 2
+    n = Lc - 2
+    h_dry = fopt[k.FOPT_H_DRY]
+    linear = iopt[IOPT_LINEAR] != 0
+    eps, switch = fopt[FOPT_EPS], fopt[FOPT_SWITCH]
+    out = np.empty((2, 3, Lc))
+    cweno3(hp, linear, eps, switch, out[0])
+    cweno3(mp, linear, eps, switch, out[1])
+    for i in range(Lc):
+        hb, mb = hp[i + 1], mp[i + 1]
+        if hb <= h_dry:
+            out[0, 0, i], out[0, 1, i], out[0, 2, i] = hb, 0.0, 0.0
+            out[1, 0, i], out[1, 1, i], out[1, 2, i] = mb, 0.0, 0.0
+            continue
+        lo = _minimum(out[0, 0, i], out[0, 1, i], out[0, 2, i])
+        near_dry = hp[i] <= h_dry or hp[i + 2] <= h_dry
+        if lo < 0.0:
+            near_dry = True
+            # (1 - 1e-12): rounding must not take the scaled minimum below 0.
+            theta = hb / (hb - lo) * (1.0 - 1e-12)
+            for f in range(2):
+                mean = hb if f == 0 else mb
+                out[f, 0, i] = mean + theta * (out[f, 0, i] - mean)
+                out[f, 1, i] *= theta
+                out[f, 2, i] *= theta
+        if near_dry:
+            u = mb / hb
+            for c in range(3):
+                out[1, c, i] = u * out[0, c, i]
+    if has_rest:
+        for i in range(1, n + 1):
+            if not np.isnan(rest[i - 1]):
+                out[0, 0, i], out[0, 1, i], out[0, 2, i] = hp[i + 1], rest[i - 1], 0.0
+                out[1, 0, i], out[1, 1, i], out[1, 2, i] = mp[i + 1], 0.0, 0.0
+    return out
+
+
+@njit(cache=True, error_model="numpy")
+def point_value(rc, f, i, y):
+    """R_i of field f (0: h, 1: m) at y (units of dx from the centre)."""
+    return rc[f, 0, i] + y * (rc[f, 1, i] + y * rc[f, 2, i])
+
+
+@njit(cache=True, error_model="numpy")
+def half_contents(rc, f, i):
+    """Integrals over the left and right halves of cell i (per dx) of field f."""
+    base = 0.5 * rc[f, 0, i] + rc[f, 2, i] / 24.0
+    return base - 0.125 * rc[f, 1, i], base + 0.125 * rc[f, 1, i]
+
+
+# -- predictor ------------------------------------------------------------------------
+
+@njit(cache=True, error_model="numpy")
+def _taylor(h, m, hx, mx, hxx, mxx, beta, bx, bxx, drive, drive_x, resist, resist_x, u2, u2_x,
+            h_dry):
+    """First and second time derivatives of (h, m) at a point (Cauchy-Kovalevskaya).
+
+    With s = (0, h G - sgn(u) u2 m^2/h), G = drive - sgn(u) resist, and
+    f = (m, m^2/h + beta h^2/2):  w_t = -f_x + s,
+    w_tt = -(A_x w_t + A w_tx) + (ds/dw) w_t, all x-derivatives total.
+
+    Returns ht, mt_free (m_t without friction), friction (>= 0: the friction
+    rate h (resist + u2 u^2) that the threshold applies), htt, mtt.
+    """
+    if h <= h_dry:
+        return 0.0, 0.0, 0.0, 0.0, 0.0
+    u = m / h
+    ux = (mx - u * hx) / h
+    sg = 1.0 if u > 0.0 else (-1.0 if u < 0.0 else 0.0)
+    G = drive - sg * resist
+    Gx = drive_x - sg * resist_x
+    # First derivatives.
+    ht = -mx
+    f2x = 2.0 * u * mx - u * u * hx + 0.5 * bx * h * h + beta * h * hx
+    fr = max(resist + u2 * u * u, 0.0) * h
+    mt_free = -f2x + h * drive
+    mt = mt_free - sg * fr
+    # Second derivatives.
+    htx = -mxx
+    f2xx = (2.0 * ux * mx + 2.0 * u * mxx - 2.0 * u * ux * hx - u * u * hxx
+            + 0.5 * bxx * h * h + 2.0 * bx * h * hx + beta * (hx * hx + h * hxx))
+    s2x = hx * G + h * Gx - sg * (u2_x * u * u * h + u2 * (2.0 * u * mx - u * u * hx))
+    mtx = -f2xx + s2x
+    a21 = beta * h - u * u
+    a22 = 2.0 * u
+    ax21 = bx * h + beta * hx - 2.0 * u * ux
+    ax22 = 2.0 * ux
+    htt = -mtx
+    mtt = (-(ax21 * ht + ax22 * mt) - (a21 * htx + a22 * mtx)
+           + (G + sg * u2 * u * u) * ht - 2.0 * sg * u2 * u * mt)
+    return ht, mt_free, fr, htt, mtt
+
+
+@njit(cache=True, error_model="numpy")
+def predict(rc, parity, coef, iopt, fopt, dt):
+    """Point values at the centre and faces of the padded cells at t, t + dt/2, t + dt.
+
+    Returns
+    -------
+    beta : ndarray
+        The predictor's beta at the centres (K per cell from sign(du/dx), as in
+        `kernels.predict`).
+    pv : ndarray, shape (3, 3, 2, ncell)
+        ``pv[position, time, field, cell]``: position `C`, `L`, `R` (y = 0, -1/2,
+        +1/2), time 0, 1, 2 (t, t + dt/2, t + dt), field 0 (h) or 1 (m).
+
+    Each value is the Taylor polynomial of degree 2 in time about t, with the
+    friction as a threshold on the momentum (it never reverses it); material whose
+    momentum is 0 in the whole cell and stays 0 keeps its h.  At walls the ghost
+    values mirror the inner ones.
+    """
+    Lc = rc.shape[2]
+    n = Lc - 2
+    dx, h_dry = fopt[k.FOPT_DX], fopt[k.FOPT_H_DRY]
+    b_act, b_pass = coef[C, BETA_ACT], coef[C, BETA_PASS]
+    hc = np.empty(Lc)
+    mc = np.empty(Lc)
+    uc = np.empty(Lc)
+    for i in range(Lc):
+        hc[i] = max(rc[0, 0, i], 0.0)
+        mc[i] = rc[1, 0, i]
+        uc[i] = _velocity(hc[i], mc[i], h_dry)
+    beta = b_act
+    if iopt[k.IOPT_SWITCHING] != 0:
+        beta = _choose_beta(rc[0, 1], rc[1, 1], uc, mc, b_act, b_pass, iopt[k.IOPT_REST_ACTIVE] != 0,
+                            fopt[k.FOPT_ROUNDING])
+    pv = np.empty((3, 3, 2, Lc))
+    idx2 = 1.0 / (dx * dx)
+    for i in range(Lc):
+        field = BETA_ACT if beta[i] == b_act[i] else BETA_PASS
+        still = rc[1, 0, i] == 0.0 and rc[1, 1, i] == 0.0 and rc[1, 2, i] == 0.0
+        for p in range(3):
+            y = 0.0 if p == 0 else (-0.5 if p == 1 else 0.5)
+            h = max(rc[0, 0, i] + y * (rc[0, 1, i] + y * rc[0, 2, i]), 0.0)
+            m = rc[1, 0, i] + y * (rc[1, 1, i] + y * rc[1, 2, i])
+            if h <= h_dry:
+                m = 0.0
+            hx = (rc[0, 1, i] + 2.0 * y * rc[0, 2, i]) / dx
+            mx = (rc[1, 1, i] + 2.0 * y * rc[1, 2, i]) / dx
+            hxx = 2.0 * rc[0, 2, i] * idx2
+            mxx = 2.0 * rc[1, 2, i] * idx2
+            ht, mt_free, fr, htt, mtt = _taylor(
+                h, m, hx, mx, hxx, mxx, coef[p, field, i], coef[p + 3, field, i],
+                coef[p + 6, field, i], coef[p, DRIVE, i], coef[p + 3, DRIVE, i],
+                coef[p, RESIST, i], coef[p + 3, RESIST, i], coef[p, RESIST_U2, i],
+                coef[p + 3, RESIST_U2, i], h_dry)
+            pv[p, 0, 0, i] = h
+            pv[p, 0, 1, i] = m
+            for j in range(1, 3):
+                tau = 0.5 * j * dt
+                mn = _friction(m + tau * mt_free + 0.5 * tau * tau * mtt, tau * fr)
+                if still and mn == 0.0:
+                    hn = h    # held by friction: nothing moves
+                else:
+                    hn = max(h + tau * ht + 0.5 * tau * tau * htt, 0.0)
+                pv[p, j, 0, i] = hn
+                pv[p, j, 1, i] = mn
+    # Walls: the ghost's predicted values mirror the inner cell's (gravity does
+    # not mirror by itself); a staggered cell centred on a wall has no mass flux
+    # at its centre, and its faces mirror each other.
+    for side in range(2):
+        kind = iopt[k.IOPT_LEFT] if side == 0 else iopt[k.IOPT_RIGHT]
+        if kind != _WALL:
+            continue
+        ghost = 0 if side == 0 else Lc - 1
+        inner = 1 + parity if side == 0 else n - parity
+        for j in range(3):
+            for p in range(3):
+                q = p if p == 0 else 3 - p
+                pv[p, j, 0, ghost] = pv[q, j, 0, inner]
+                pv[p, j, 1, ghost] = -pv[q, j, 1, inner]
+            if parity == 1:
+                s = 1 if side == 0 else n
+                pv[C, j, 1, s] = 0.0
+                outer, own = (L, R) if side == 0 else (R, L)
+                pv[outer, j, 0, s] = pv[own, j, 0, s]
+                pv[outer, j, 1, s] = -pv[own, j, 1, s]
+    return beta, pv
+
+
+# -- corrector --------------------------------------------------------------------------
+
+@njit(cache=True, error_model="numpy")
+def new_contents(rc, first, count):
+    """Exact averages of the quadratics over the new cells between padded cells first + k, + k + 1.
+
+    (c0_a + c0_b)/2 + (c1_a - c1_b)/8 + (c2_a + c2_b)/24 for h and m.
+    """
+    hc = np.empty(count)
+    mc = np.empty(count)
+    for j in range(count):
+        a = first + j
+        b = a + 1
+        hc[j] = 0.5 * (rc[0, 0, a] + rc[0, 0, b]) + 0.125 * (rc[0, 1, a] - rc[0, 1, b]) + (
+            rc[0, 2, a] + rc[0, 2, b]) / 24.0
+        mc[j] = 0.5 * (rc[1, 0, a] + rc[1, 0, b]) + 0.125 * (rc[1, 1, a] - rc[1, 1, b]) + (
+            rc[1, 2, a] + rc[1, 2, b]) / 24.0
+    return hc, mc
+
+
+@njit(cache=True, error_model="numpy")
+def correct(rc, beta, pv, content, m_content, parity, coef, iopt, fopt, dt):
+    """Staggered update of one substep from the predicted point values.
+
+    Parameters are as returned by `reconstruct`, `predict` and `new_contents`
+    (new cell k lies between padded cells first + k and first + k + 1, first = 0 at
+    parity 0 and 1 at parity 1).
+
+    Returns
+    -------
+    h_new, m_new : ndarray
+    fh : ndarray
+        Time-averaged mass flux (Simpson) at the padded centres after the draining
+        limiter: the new h is content - dt/dx (fh_b - fh_a).
+    rest : ndarray
+        Resting slopes of the new cells (NaN where not at rest).
+    any_rest : bool
+    left, right : float
+        Mass that entered through x_min and x_max in this substep.
+    """
+    Lc = rc.shape[2]
+    n = Lc - 2
+    dx, h_dry = fopt[k.FOPT_DX], fopt[k.FOPT_H_DRY]
+    lam = dt / dx
+    first = 0 if parity == 0 else 1
+    count = n + 1 if parity == 0 else n - 1
+    b_act, b_pass = coef[C, BETA_ACT], coef[C, BETA_PASS]
+    wt0, wt1 = 1.0 / 6.0, 4.0 / 6.0
+    # Simpson in time of the mass flux at the centres.
+    fh = np.empty(Lc)
+    for i in range(Lc):
+        fh[i] = wt0 * (pv[C, 0, 1, i] + pv[C, 2, 1, i]) + wt1 * pv[C, 1, 1, i]
+    # Draining limiter (as in `kernels.correct`): outgoing fluxes of a new cell
+    # that would take out more than it holds are scaled by content/outflow.
+    factor = np.ones(Lc)
+    short = False
+    for j in range(count):
+        a = first + j
+        if lam * (max(fh[a + 1], 0.0) + max(-fh[a], 0.0)) > content[j]:
+            short = True
+    if short:
+        for j in range(count):
+            a = first + j
+            outflow = lam * (max(fh[a + 1], 0.0) + max(-fh[a], 0.0))
+            if outflow > content[j]:
+                theta = content[j] / outflow * (1.0 - 1e-14)
+                if fh[a + 1] > 0.0:
+                    factor[a + 1] = theta
+                if fh[a] < 0.0:
+                    factor[a] = theta
+        for i in range(Lc):
+            fh[i] *= factor[i]
+    # Convective momentum flux and the pressure integral h^2/2 (Simpson in time).
+    conv = np.empty(Lc)
+    press = np.empty(Lc)
+    for i in range(Lc):
+        cv = 0.0
+        pr = 0.0
+        for j in range(3):
+            w = wt1 if j == 1 else wt0
+            hh, mm = pv[C, j, 0, i], pv[C, j, 1, i]
+            cv += w * mm * _velocity(hh, mm, h_dry)
+            pr += w * 0.5 * hh * hh
+        conv[i] = cv * factor[i]
+        press[i] = pr
+    switching = iopt[k.IOPT_SWITCHING] != 0
+    rest_active = iopt[k.IOPT_REST_ACTIVE] != 0
+    rounding = fopt[k.FOPT_ROUNDING]
+    h_new = np.empty(count)
+    m_new = np.empty(count)
+    rest = np.empty(count)
+    any_rest = False
+    for j in range(count):
+        a = first + j
+        b = a + 1
+        if switching:
+            # One K per new cell from sign(u_b - u_a) at mid-step (docs/rest.md).
+            ua = _velocity(pv[C, 1, 0, a], pv[C, 1, 1, a], h_dry)
+            ub = _velocity(pv[C, 1, 0, b], pv[C, 1, 1, b], h_dry)
+            du = ub - ua
+            if abs(du) <= rounding * (abs(ua) + abs(ub)):
+                du = 0.0
+            active = True if du > 0.0 else (False if du < 0.0 else rest_active)
+            ka = b_act[a] if active else b_pass[a]
+            kb = b_act[b] if active else b_pass[b]
+        else:
+            ka = beta[a]
+            kb = beta[b]
+        flux_a = conv[a] + ka * press[a]
+        flux_b = conv[b] + kb * press[b]
+        # Sources: Simpson in time x Simpson in space over [x_a, x_a + dx/2, x_b];
+        # the face value is the mean of the two one-sided predictions.
+        drive = 0.0
+        fric = 0.0
+        for t in range(3):
+            wtime = wt1 if t == 1 else wt0
+            for s in range(3):
+                wspace = wt1 if s == 1 else wt0
+                if s == 0:
+                    hh, mm, cell, pset = pv[C, t, 0, a], pv[C, t, 1, a], a, C
+                elif s == 1:
+                    hh = 0.5 * (pv[R, t, 0, a] + pv[L, t, 0, b])
+                    mm = 0.5 * (pv[R, t, 1, a] + pv[L, t, 1, b])
+                    cell, pset = a, R
+                else:
+                    hh, mm, cell, pset = pv[C, t, 0, b], pv[C, t, 1, b], b, C
+                uu = _velocity(hh, mm, h_dry)
+                ww = wtime * wspace * hh
+                drive += ww * coef[pset, DRIVE, cell]
+                fric += ww * max(coef[pset, RESIST, cell] + coef[pset, RESIST_U2, cell] * uu * uu, 0.0)
+        h_new[j] = content[j] - lam * (fh[b] - fh[a])
+        m_trial = m_content[j] - lam * (flux_b - flux_a) + dt * drive
+        mnew = _friction(m_trial, dt * fric)
+        # Velocity bound at dry fronts: the parents' largest wave speed.
+        ubound = 0.0
+        for i in (a, b):
+            bmax = max(b_act[i], b_pass[i])
+            for t in range(3):
+                hh, mm = pv[C, t, 0, i], pv[C, t, 1, i]
+                ubound = max(ubound, abs(_velocity(hh, mm, h_dry)) + np.sqrt(bmax * max(hh, 0.0)))
+        m_new[j] = min(max(mnew, -ubound * h_new[j]), ubound * h_new[j])
+        # Resting split: a cell formed without any flux remembers its halves.
+        if fh[a] == 0.0 and fh[b] == 0.0 and m_new[j] == 0.0:
+            pl = half_contents(rc, 0, a)[1]
+            pr = half_contents(rc, 0, b)[0]
+            rest[j] = 4.0 * (pr - pl)
+            any_rest = True
+        else:
+            rest[j] = np.nan
+    if parity == 0:   # the new cells are staggered: walls sit on their centres
+        if iopt[k.IOPT_LEFT] == _WALL:
+            m_new[0] = 0.0
+        if iopt[k.IOPT_RIGHT] == _WALL:
+            m_new[count - 1] = 0.0
+    # Mass through the boundaries, exact over a pair of substeps (docs/numerics.md).
+    if parity == 0:
+        left = dx * (-half_contents(rc, 0, 1)[0] + lam * fh[1])
+        right = dx * (-half_contents(rc, 0, n)[1] - lam * fh[n])
+    else:
+        left = dx * (half_contents(rc, 0, 1)[1] + lam * fh[1])
+        right = dx * (half_contents(rc, 0, n)[0] - lam * fh[n])
+    if iopt[k.IOPT_CUTOFF] != 0:
+        lo = 0 if parity == 1 else 1
+        hi = count if parity == 1 else count - 1
+        before = h_new.copy()
+        if cutoff(h_new, m_new, lo, hi, fopt[k.FOPT_H_MIN]):
+            any_rest = False
+            for j in range(count):
+                if h_new[j] != before[j]:
+                    rest[j] = np.nan
+                elif not np.isnan(rest[j]):
+                    any_rest = True
+    return h_new, m_new, fh, rest, any_rest, left, right
+
+
+@njit(cache=True, error_model="numpy")
+def substep(h, m, parity, rest, has_rest, coef, iopt, fopt, dt):
+    """One staggered step of length dt: pad, reconstruct, predict, correct.
+
+    Returns h_new, m_new, rest_new, any_rest, left, right (see `correct`).
+    """
+    hp, mp = pad(h, m, parity, iopt, fopt)
+    rc = reconstruct(hp, mp, rest, has_rest, iopt, fopt)
+    beta, pv = predict(rc, parity, coef, iopt, fopt, dt)
+    Lc = rc.shape[2]
+    first = 0 if parity == 0 else 1
+    count = Lc - 1 if parity == 0 else Lc - 3
+    content, m_content = new_contents(rc, first, count)
+    h_new, m_new, fh, rest_new, any_rest, left, right = correct(
+        rc, beta, pv, content, m_content, parity, coef, iopt, fopt, dt)
+    return h_new, m_new, rest_new, any_rest, left, right
+
+
+@njit(cache=True, error_model="numpy")
+def step(h, m, rest, has_rest, coef0, coef1, iopt, fopt, dt):
+    """The pair of substeps of one `Noc` step of length dt (from parity 0 to 0).
+
+    Returns (status, h, m, rest, any_rest, left, right, speed) as `kernels.step`.
+    """
+    half = 0.5 * dt
+    h1, m1, r1, any1, l1, g1 = substep(h, m, 0, rest, has_rest, coef0, iopt, fopt, half)
+    speed = max_speed(h1, m1, coef1, iopt[k.IOPT_SWITCHING] != 0, fopt[k.FOPT_H_DRY])
+    if half * speed / fopt[k.FOPT_DX] > fopt[k.FOPT_CFL_LIMIT]:
+        return 1, h1, m1, r1, any1, l1, g1, speed
+    h2, m2, r2, any2, l2, g2 = substep(h1, m1, 1, r1, any1, coef1, iopt, fopt, half)
+    return 0, h2, m2, r2, any2, l1 + l2, g1 + g2, speed
