@@ -172,7 +172,7 @@ def _minimum(c0, c1, c2):
 
 
 @njit(cache=True, error_model="numpy")
-def reconstruct(hp, mp, rest, has_rest, iopt, fopt):
+def reconstruct(hp, mp, parity, rest, has_rest, iopt, fopt):
     """Quadratics of h and m on the padded cells 1 .. n+2 (ghosts from `kernels.pad`).
 
     Returns rc with rc[0] the coefficients (c0, c1, c2) of h and rc[1] those of m,
@@ -217,6 +217,19 @@ def reconstruct(hp, mp, rest, has_rest, iopt, fopt):
             u = mb / hb
             for c in range(3):
                 out[1, c, i] = u * out[0, c, i]
+    # Walls: a ghost's quadratics mirror its partner's exactly (the switch of a ghost
+    # sees one second difference fewer), so the cell that straddles the wall stays
+    # symmetric and no mass crosses it.
+    for side in range(2):
+        if (iopt[k.IOPT_LEFT] if side == 0 else iopt[k.IOPT_RIGHT]) != _WALL:
+            continue
+        ghost = 0 if side == 0 else Lc - 1
+        inner = 1 + parity if side == 0 else n - parity
+        for f in range(2):
+            sign = 1.0 if f == 0 else -1.0
+            out[f, 0, ghost] = sign * out[f, 0, inner]
+            out[f, 1, ghost] = -sign * out[f, 1, inner]
+            out[f, 2, ghost] = sign * out[f, 2, inner]
     if has_rest:
         for i in range(1, n + 1):
             if not np.isnan(rest[i - 1]):
@@ -529,6 +542,11 @@ def correct(rc, beta, pv, content, m_content, parity, coef, iopt, fopt, dt):
     else:
         left = dx * (half_contents(rc, 0, 1)[1] + lam * fh[1])
         right = dx * (half_contents(rc, 0, n)[0] - lam * fh[n])
+    # A wall is closed: its terms cancel over a pair of substeps up to rounding.
+    if iopt[k.IOPT_LEFT] == _WALL:
+        left = 0.0
+    if iopt[k.IOPT_RIGHT] == _WALL:
+        right = 0.0
     if iopt[k.IOPT_CUTOFF] != 0:
         lo = 0 if parity == 1 else 1
         hi = count if parity == 1 else count - 1
@@ -550,7 +568,7 @@ def substep(h, m, parity, rest, has_rest, coef, iopt, fopt, dt):
     Returns h_new, m_new, rest_new, any_rest, left, right (see `correct`).
     """
     hp, mp = pad(h, m, parity, iopt, fopt)
-    rc = reconstruct(hp, mp, rest, has_rest, iopt, fopt)
+    rc = reconstruct(hp, mp, parity, rest, has_rest, iopt, fopt)
     beta, pv = predict(rc, parity, coef, iopt, fopt, dt)
     Lc = rc.shape[2]
     first = 0 if parity == 0 else 1
