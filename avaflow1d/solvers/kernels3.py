@@ -327,37 +327,46 @@ def predict(rc, parity, coef, iopt, fopt, dt):
     if iopt[k.IOPT_SWITCHING] != 0:
         beta = _choose_beta(rc[0, 1], rc[1, 1], uc, mc, b_act, b_pass, iopt[k.IOPT_REST_ACTIVE] != 0,
                             fopt[k.FOPT_ROUNDING])
+    # The beta of each cell's K, and its x-derivatives, at the three positions.
+    bsel = np.empty((9, Lc))
+    for q in range(9):
+        act, pas = coef[q, BETA_ACT], coef[q, BETA_PASS]
+        for i in range(Lc):
+            bsel[q, i] = act[i] if beta[i] == b_act[i] else pas[i]
     pv = np.empty((3, 3, 2, Lc))
     idx2 = 1.0 / (dx * dx)
-    for i in range(Lc):
-        field = BETA_ACT if beta[i] == b_act[i] else BETA_PASS
-        still = rc[1, 0, i] == 0.0 and rc[1, 1, i] == 0.0 and rc[1, 2, i] == 0.0
-        for p in range(3):
-            y = 0.0 if p == 0 else (-0.5 if p == 1 else 0.5)
-            h = max(rc[0, 0, i] + y * (rc[0, 1, i] + y * rc[0, 2, i]), 0.0)
-            m = rc[1, 0, i] + y * (rc[1, 1, i] + y * rc[1, 2, i])
+    h2, h1, h0 = rc[0, 2], rc[0, 1], rc[0, 0]
+    m2, m1, m0 = rc[1, 2], rc[1, 1], rc[1, 0]
+    tau1, tau2 = 0.5 * dt, dt
+    for p in range(3):
+        y = 0.0 if p == 0 else (-0.5 if p == 1 else 0.5)
+        b0, bx, bxx = bsel[p], bsel[p + 3], bsel[p + 6]
+        d0, dxd = coef[p, DRIVE], coef[p + 3, DRIVE]
+        r0, rx = coef[p, RESIST], coef[p + 3, RESIST]
+        q0, qx = coef[p, RESIST_U2], coef[p + 3, RESIST_U2]
+        out = pv[p]
+        for i in range(Lc):
+            h = max(h0[i] + y * (h1[i] + y * h2[i]), 0.0)
+            m = m0[i] + y * (m1[i] + y * m2[i])
             if h <= h_dry:
                 m = 0.0
-            hx = (rc[0, 1, i] + 2.0 * y * rc[0, 2, i]) / dx
-            mx = (rc[1, 1, i] + 2.0 * y * rc[1, 2, i]) / dx
-            hxx = 2.0 * rc[0, 2, i] * idx2
-            mxx = 2.0 * rc[1, 2, i] * idx2
-            ht, mt_free, fr, htt, mtt = _taylor(
-                h, m, hx, mx, hxx, mxx, coef[p, field, i], coef[p + 3, field, i],
-                coef[p + 6, field, i], coef[p, DRIVE, i], coef[p + 3, DRIVE, i],
-                coef[p, RESIST, i], coef[p + 3, RESIST, i], coef[p, RESIST_U2, i],
-                coef[p + 3, RESIST_U2, i], h_dry)
-            pv[p, 0, 0, i] = h
-            pv[p, 0, 1, i] = m
-            for j in range(1, 3):
-                tau = 0.5 * j * dt
-                mn = _friction(m + tau * mt_free + 0.5 * tau * tau * mtt, tau * fr)
-                if still and mn == 0.0:
-                    hn = h    # held by friction: nothing moves
-                else:
-                    hn = max(h + tau * ht + 0.5 * tau * tau * htt, 0.0)
-                pv[p, j, 0, i] = hn
-                pv[p, j, 1, i] = mn
+            hx = (h1[i] + 2.0 * y * h2[i]) / dx
+            mx = (m1[i] + 2.0 * y * m2[i]) / dx
+            hxx = 2.0 * h2[i] * idx2
+            mxx = 2.0 * m2[i] * idx2
+            ht, mt_free, fr, htt, mtt = _taylor(h, m, hx, mx, hxx, mxx, b0[i], bx[i], bxx[i], d0[i],
+                                                dxd[i], r0[i], rx[i], q0[i], qx[i], h_dry)
+            # Material whose momentum is 0 in the whole cell and stays 0 (held by
+            # friction) keeps its h: nothing moves.
+            still = m0[i] == 0.0 and m1[i] == 0.0 and m2[i] == 0.0
+            mn1 = _friction(m + tau1 * mt_free + 0.5 * tau1 * tau1 * mtt, tau1 * fr)
+            mn2 = _friction(m + tau2 * mt_free + 0.5 * tau2 * tau2 * mtt, tau2 * fr)
+            out[0, 0, i] = h
+            out[0, 1, i] = m
+            out[1, 0, i] = h if still and mn1 == 0.0 else max(h + tau1 * ht + 0.5 * tau1 * tau1 * htt, 0.0)
+            out[1, 1, i] = mn1
+            out[2, 0, i] = h if still and mn2 == 0.0 else max(h + tau2 * ht + 0.5 * tau2 * tau2 * htt, 0.0)
+            out[2, 1, i] = mn2
     # Walls: the ghost's predicted values mirror the inner cell's (gravity does
     # not mirror by itself); a staggered cell centred on a wall has no mass flux
     # at its centre, and its faces mirror each other.
@@ -466,6 +475,31 @@ def correct(rc, beta, pv, content, m_content, parity, coef, iopt, fopt, dt):
             pr += w * 0.5 * hh * hh
         conv[i] = cv * factor[i]
         press[i] = pr
+    # Source and friction densities integrated in time (Simpson) at each centre and
+    # at each right face (the mean of the two one-sided predictions there), and
+    # the largest wave speed of each cell over the step.
+    drive_c = np.zeros(Lc)
+    fric_c = np.zeros(Lc)
+    drive_f = np.zeros(Lc)
+    fric_f = np.zeros(Lc)
+    speed = np.zeros(Lc)
+    dc, rcf, qc = coef[C, DRIVE], coef[C, RESIST], coef[C, RESIST_U2]
+    df, rf, qf = coef[R, DRIVE], coef[R, RESIST], coef[R, RESIST_U2]
+    for t in range(3):
+        w = wt1 if t == 1 else wt0
+        for i in range(Lc):
+            hh, mm = pv[C, t, 0, i], pv[C, t, 1, i]
+            uu = _velocity(hh, mm, h_dry)
+            drive_c[i] += w * hh * dc[i]
+            fric_c[i] += w * hh * max(rcf[i] + qc[i] * uu * uu, 0.0)
+            bmax = max(b_act[i], b_pass[i])
+            speed[i] = max(speed[i], abs(uu) + np.sqrt(bmax * max(hh, 0.0)))
+        for i in range(Lc - 1):
+            hh = 0.5 * (pv[R, t, 0, i] + pv[L, t, 0, i + 1])
+            mm = 0.5 * (pv[R, t, 1, i] + pv[L, t, 1, i + 1])
+            uu = _velocity(hh, mm, h_dry)
+            drive_f[i] += w * hh * df[i]
+            fric_f[i] += w * hh * max(rf[i] + qf[i] * uu * uu, 0.0)
     switching = iopt[k.IOPT_SWITCHING] != 0
     rest_active = iopt[k.IOPT_REST_ACTIVE] != 0
     rounding = fopt[k.FOPT_ROUNDING]
@@ -491,36 +525,14 @@ def correct(rc, beta, pv, content, m_content, parity, coef, iopt, fopt, dt):
             kb = beta[b]
         flux_a = conv[a] + ka * press[a]
         flux_b = conv[b] + kb * press[b]
-        # Sources: Simpson in time x Simpson in space over [x_a, x_a + dx/2, x_b];
-        # the face value is the mean of the two one-sided predictions.
-        drive = 0.0
-        fric = 0.0
-        for t in range(3):
-            wtime = wt1 if t == 1 else wt0
-            for s in range(3):
-                wspace = wt1 if s == 1 else wt0
-                if s == 0:
-                    hh, mm, cell, pset = pv[C, t, 0, a], pv[C, t, 1, a], a, C
-                elif s == 1:
-                    hh = 0.5 * (pv[R, t, 0, a] + pv[L, t, 0, b])
-                    mm = 0.5 * (pv[R, t, 1, a] + pv[L, t, 1, b])
-                    cell, pset = a, R
-                else:
-                    hh, mm, cell, pset = pv[C, t, 0, b], pv[C, t, 1, b], b, C
-                uu = _velocity(hh, mm, h_dry)
-                ww = wtime * wspace * hh
-                drive += ww * coef[pset, DRIVE, cell]
-                fric += ww * max(coef[pset, RESIST, cell] + coef[pset, RESIST_U2, cell] * uu * uu, 0.0)
+        # Sources: Simpson in time x Simpson in space over [x_a, x_a + dx/2, x_b].
+        drive = wt0 * (drive_c[a] + drive_c[b]) + wt1 * drive_f[a]
+        fric = wt0 * (fric_c[a] + fric_c[b]) + wt1 * fric_f[a]
         h_new[j] = content[j] - lam * (fh[b] - fh[a])
         m_trial = m_content[j] - lam * (flux_b - flux_a) + dt * drive
         mnew = _friction(m_trial, dt * fric)
         # Velocity bound at dry fronts: the parents' largest wave speed.
-        ubound = 0.0
-        for i in (a, b):
-            bmax = max(b_act[i], b_pass[i])
-            for t in range(3):
-                hh, mm = pv[C, t, 0, i], pv[C, t, 1, i]
-                ubound = max(ubound, abs(_velocity(hh, mm, h_dry)) + np.sqrt(bmax * max(hh, 0.0)))
+        ubound = max(speed[a], speed[b])
         m_new[j] = min(max(mnew, -ubound * h_new[j]), ubound * h_new[j])
         # Resting split: a cell formed without any flux remembers its halves.
         if fh[a] == 0.0 and fh[b] == 0.0 and m_new[j] == 0.0:
