@@ -41,7 +41,7 @@ def harness():
 # -- the interior, with exact margin cells -------------------------------------------
 
 def test_interior_error_on_the_cap(harness):
-    """E(8) at 400 cells ~1e-6 (measured 1.28e-6; the published recipe: 6.0e-5)."""
+    """E(8) at 400 cells ~1e-6 (measured 1.15e-6; the published recipe: 5.8e-5)."""
     e = harness[400][1].error
     assert e[-1] <= 2e-6, e
     assert np.all(e <= 2e-6)
@@ -51,8 +51,8 @@ def test_interior_error_on_the_cap(harness):
 def test_interior_converges_at_third_order(harness, t):
     i = HARNESS_TIMES.index(t)
     e = {n: harness[n][1].error[i] for n in (100, 200, 400)}
-    assert math.log2(e[200] / e[400]) >= 2.7, e     # measured 2.81 (t = 4), 2.93 (t = 8)
-    assert math.log2(e[100] / e[200]) >= 2.7, e     # measured 2.87, 3.13
+    assert math.log2(e[200] / e[400]) >= 2.7, e     # measured 2.80 (t = 4), 2.91 (t = 8)
+    assert math.log2(e[100] / e[200]) >= 2.7, e     # measured 2.83, 3.14
 
 
 def test_one_step_interior_error_falls_sixteen_fold(harness):
@@ -154,7 +154,7 @@ def test_runout_mass_positivity_front_and_shock(runout):
     budget = ds.mass - ds.mass[0] - ds.mass_inflow_left - ds.mass_inflow_right
     assert np.all(np.abs(budget.values) <= 1e-12 * float(ds.mass[0]))
     front = ds.x_front.sel(time=[18.0, 24.0, 30.0, 60.0]).values
-    assert 30.5 < front[0] < 33.0 and np.ptp(front) < 0.05          # measured 32.07, fixed
+    assert 30.5 < front[0] < 33.0 and np.ptp(front) < 0.05          # measured 32.05, fixed
     positions = [steepest_rise(ds, t) for t in (15.0, 18.0, 21.0, 24.0)]
     xs = [p for p, _ in positions]
     assert all(jump > 0.1 for _, jump in positions)

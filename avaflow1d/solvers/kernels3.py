@@ -6,9 +6,9 @@ second-order ingredient replaced by a third-order one (docs/third_order.md):
 - `reconstruct`: central WENO quadratics R_j(y) = c0 + c1 y + c2 y^2
   (y = (x - x_j)/dx) with the smoothness switch on the weights, the positivity
   scaling of h and the resting split;
-- `predict`: point values at the cell centre and at both faces of every cell at
-  t, t + dt/2 and t + dt, by a Cauchy-Kovalevskaya expansion to second order in
-  time, with Coulomb friction as a threshold;
+- `predict`: point values at the cell centres at t, t + dt/2 and t + dt, by a
+  Cauchy-Kovalevskaya expansion to second order in time, with Coulomb friction as
+  a threshold;
 - `new_contents`: the exact averages of the quadratics over the staggered cells;
 - `correct`: the staggered update with Simpson's rule in time for the fluxes
   and in time and space for the sources, the draining limiter, the friction
@@ -22,7 +22,7 @@ functions of `kernels` (`pad`, `cutoff`, `max_speed`), called, not copied.
 Options are the integer and float arrays of `kernels` extended by the entries
 below (`options`); coefficients are one array ``coef[set, field, cell]`` with the
 sets `C`, `L`, `R` (values at the centre and the left and right faces of each
-padded cell) and their first (`C_X` ...) and second (`C_XX` ...) x-derivatives, and
+padded cell) and `C_X`, `C_XX` (first and second x-derivatives at the centre), and
 the fields `BETA_ACT`, `BETA_PASS`, `DRIVE`, `RESIST`, `RESIST_U2` (`coefficients`).
 Set 0 and fields 0, 1 are laid out as in `kernels`, so `kernels.max_speed` reads
 this array too.
@@ -52,17 +52,13 @@ EPS_REL = 1e-6
 #: Default threshold sigma_0 of the smoothness switch.
 SWITCH = 0.5
 
-# Coefficient sets: position (centre, left face, right face) + 3 x derivative order.
-C, L, R = 0, 1, 2
-C_X, L_X, R_X = 3, 4, 5
-C_XX, L_XX, R_XX = 6, 7, 8
-SETS = 9
+# Coefficient sets: values at the centre and the left and right faces; first and
+# second x-derivatives at the centre.
+C, L, R, C_X, C_XX = range(5)
+SETS = 5
 # Fields.
 BETA_ACT, BETA_PASS, DRIVE, RESIST, RESIST_U2 = range(5)
 FIELDS = 5
-#: Offsets y of the positions C, L, R of the predicted point values (units of dx).
-OFFSETS = (0.0, -0.5, 0.5)
-
 assert C == k.CENTRE and BETA_ACT == k.BETA_ACT and BETA_PASS == k.BETA_PASS
 
 _WALL = k.SIDE["wall"]
@@ -86,24 +82,23 @@ def options(iopt, fopt, linear, eps_rel=None, switch=None):
 def coefficients(physics, centres, dx):
     """``coef[set, field, cell]`` at the padded `centres` (see the module docstring).
 
-    x-derivatives are central differences over dx/4 (second order): they enter the
-    predictor multiplied by dt, so their error is of third order in the step.  On a
-    plane they are 0 exactly.
+    The x-derivatives are central differences over dx/4, second-order accurate:
+    they enter the predictor multiplied by dt, and their smooth O(dt dx^2) error in
+    the fluxes adds O(dx^4) to the local error of a step.  On a plane they are 0
+    exactly.
     """
     centres = np.asarray(centres, float)
     q = dx / 4.0
     values = {}
-    for i in range(-3, 4):
+    for i in (-2, -1, 0, 1, 2):
         c = physics.coefficients(centres + i * q)
         fields = (c.beta_act, c.beta_pass, c.drive, c.resist, c.resist_u2)
         values[i] = np.array([np.zeros_like(centres) if f is None else np.asarray(f, float)
                               for f in fields])
     coef = np.zeros((SETS, FIELDS, len(centres)))
-    for p, mid in ((C, 0), (L, -2), (R, 2)):
-        lo, at, hi = values[mid - 1], values[mid], values[mid + 1]
-        coef[p] = at
-        coef[p + 3] = (hi - lo) / (2.0 * q)
-        coef[p + 6] = (hi - 2.0 * at + lo) / (q * q)
+    coef[C], coef[L], coef[R] = values[0], values[-2], values[2]
+    coef[C_X] = (values[1] - values[-1]) / (2.0 * q)
+    coef[C_XX] = (values[1] - 2.0 * values[0] + values[-1]) / (q * q)
     return coef
 
 
@@ -296,16 +291,16 @@ def _taylor(h, m, hx, mx, hxx, mxx, beta, bx, bxx, drive, drive_x, resist, resis
 
 @njit(cache=True, error_model="numpy")
 def predict(rc, parity, coef, iopt, fopt, dt):
-    """Point values at the centre and faces of the padded cells at t, t + dt/2, t + dt.
+    """Point values at the centres of the padded cells at t, t + dt/2 and t + dt.
 
     Returns
     -------
     beta : ndarray
         The predictor's beta at the centres (K per cell from sign(du/dx), as in
         `kernels.predict`).
-    pv : ndarray, shape (3, 3, 2, ncell)
-        ``pv[position, time, field, cell]``: position `C`, `L`, `R` (y = 0, -1/2,
-        +1/2), time 0, 1, 2 (t, t + dt/2, t + dt), field 0 (h) or 1 (m).
+    pv : ndarray, shape (3, 2, ncell)
+        ``pv[time, field, cell]``: time 0, 1, 2 (t, t + dt/2, t + dt), field 0 (h)
+        or 1 (m).
 
     Each value is the Taylor polynomial of degree 2 in time about t, with the
     friction as a threshold on the momentum (it never reverses it); material whose
@@ -316,60 +311,50 @@ def predict(rc, parity, coef, iopt, fopt, dt):
     n = Lc - 2
     dx, h_dry = fopt[k.FOPT_DX], fopt[k.FOPT_H_DRY]
     b_act, b_pass = coef[C, BETA_ACT], coef[C, BETA_PASS]
-    hc = np.empty(Lc)
-    mc = np.empty(Lc)
-    uc = np.empty(Lc)
-    for i in range(Lc):
-        hc[i] = max(rc[0, 0, i], 0.0)
-        mc[i] = rc[1, 0, i]
-        uc[i] = _velocity(hc[i], mc[i], h_dry)
-    beta = b_act
-    if iopt[k.IOPT_SWITCHING] != 0:
-        beta = _choose_beta(rc[0, 1], rc[1, 1], uc, mc, b_act, b_pass, iopt[k.IOPT_REST_ACTIVE] != 0,
-                            fopt[k.FOPT_ROUNDING])
-    # The beta of each cell's K, and its x-derivatives, at the three positions.
-    bsel = np.empty((9, Lc))
-    for q in range(9):
-        act, pas = coef[q, BETA_ACT], coef[q, BETA_PASS]
-        for i in range(Lc):
-            bsel[q, i] = act[i] if beta[i] == b_act[i] else pas[i]
-    pv = np.empty((3, 3, 2, Lc))
-    idx2 = 1.0 / (dx * dx)
     h2, h1, h0 = rc[0, 2], rc[0, 1], rc[0, 0]
     m2, m1, m0 = rc[1, 2], rc[1, 1], rc[1, 0]
+    hc = np.empty(Lc)
+    uc = np.empty(Lc)
+    for i in range(Lc):
+        hc[i] = max(h0[i], 0.0)
+        uc[i] = _velocity(hc[i], m0[i], h_dry)
+    beta = b_act
+    if iopt[k.IOPT_SWITCHING] != 0:
+        beta = _choose_beta(h1, m1, uc, m0, b_act, b_pass, iopt[k.IOPT_REST_ACTIVE] != 0,
+                            fopt[k.FOPT_ROUNDING])
+    # The x-derivatives of beta for each cell's K.
+    bx = np.empty(Lc)
+    bxx = np.empty(Lc)
+    for i in range(Lc):
+        field = BETA_ACT if beta[i] == b_act[i] else BETA_PASS
+        bx[i] = coef[C_X, field, i]
+        bxx[i] = coef[C_XX, field, i]
+    d0, dxd = coef[C, DRIVE], coef[C_X, DRIVE]
+    r0, rx = coef[C, RESIST], coef[C_X, RESIST]
+    q0, qx = coef[C, RESIST_U2], coef[C_X, RESIST_U2]
+    pv = np.empty((3, 2, Lc))
+    idx2 = 1.0 / (dx * dx)
     tau1, tau2 = 0.5 * dt, dt
-    for p in range(3):
-        y = 0.0 if p == 0 else (-0.5 if p == 1 else 0.5)
-        b0, bx, bxx = bsel[p], bsel[p + 3], bsel[p + 6]
-        d0, dxd = coef[p, DRIVE], coef[p + 3, DRIVE]
-        r0, rx = coef[p, RESIST], coef[p + 3, RESIST]
-        q0, qx = coef[p, RESIST_U2], coef[p + 3, RESIST_U2]
-        out = pv[p]
-        for i in range(Lc):
-            h = max(h0[i] + y * (h1[i] + y * h2[i]), 0.0)
-            m = m0[i] + y * (m1[i] + y * m2[i])
-            if h <= h_dry:
-                m = 0.0
-            hx = (h1[i] + 2.0 * y * h2[i]) / dx
-            mx = (m1[i] + 2.0 * y * m2[i]) / dx
-            hxx = 2.0 * h2[i] * idx2
-            mxx = 2.0 * m2[i] * idx2
-            ht, mt_free, fr, htt, mtt = _taylor(h, m, hx, mx, hxx, mxx, b0[i], bx[i], bxx[i], d0[i],
-                                                dxd[i], r0[i], rx[i], q0[i], qx[i], h_dry)
-            # Material whose momentum is 0 in the whole cell and stays 0 (held by
-            # friction) keeps its h: nothing moves.
-            still = m0[i] == 0.0 and m1[i] == 0.0 and m2[i] == 0.0
-            mn1 = _friction(m + tau1 * mt_free + 0.5 * tau1 * tau1 * mtt, tau1 * fr)
-            mn2 = _friction(m + tau2 * mt_free + 0.5 * tau2 * tau2 * mtt, tau2 * fr)
-            out[0, 0, i] = h
-            out[0, 1, i] = m
-            out[1, 0, i] = h if still and mn1 == 0.0 else max(h + tau1 * ht + 0.5 * tau1 * tau1 * htt, 0.0)
-            out[1, 1, i] = mn1
-            out[2, 0, i] = h if still and mn2 == 0.0 else max(h + tau2 * ht + 0.5 * tau2 * tau2 * htt, 0.0)
-            out[2, 1, i] = mn2
+    for i in range(Lc):
+        h = hc[i]
+        m = m0[i] if h > h_dry else 0.0
+        ht, mt_free, fr, htt, mtt = _taylor(h, m, h1[i] / dx, m1[i] / dx, 2.0 * h2[i] * idx2,
+                                            2.0 * m2[i] * idx2, beta[i], bx[i], bxx[i], d0[i],
+                                            dxd[i], r0[i], rx[i], q0[i], qx[i], h_dry)
+        # Material whose momentum is 0 in the whole cell and stays 0 (held by
+        # friction) keeps its h: nothing moves.
+        still = m0[i] == 0.0 and m1[i] == 0.0 and m2[i] == 0.0
+        mn1 = _friction(m + tau1 * mt_free + 0.5 * tau1 * tau1 * mtt, tau1 * fr)
+        mn2 = _friction(m + tau2 * mt_free + 0.5 * tau2 * tau2 * mtt, tau2 * fr)
+        pv[0, 0, i] = h
+        pv[0, 1, i] = m
+        pv[1, 0, i] = h if still and mn1 == 0.0 else max(h + tau1 * ht + 0.5 * tau1 * tau1 * htt, 0.0)
+        pv[1, 1, i] = mn1
+        pv[2, 0, i] = h if still and mn2 == 0.0 else max(h + tau2 * ht + 0.5 * tau2 * tau2 * htt, 0.0)
+        pv[2, 1, i] = mn2
     # Walls: the ghost's predicted values mirror the inner cell's (gravity does
     # not mirror by itself); a staggered cell centred on a wall has no mass flux
-    # at its centre, and its faces mirror each other.
+    # at its centre.
     for side in range(2):
         kind = iopt[k.IOPT_LEFT] if side == 0 else iopt[k.IOPT_RIGHT]
         if kind != _WALL:
@@ -377,16 +362,10 @@ def predict(rc, parity, coef, iopt, fopt, dt):
         ghost = 0 if side == 0 else Lc - 1
         inner = 1 + parity if side == 0 else n - parity
         for j in range(3):
-            for p in range(3):
-                q = p if p == 0 else 3 - p
-                pv[p, j, 0, ghost] = pv[q, j, 0, inner]
-                pv[p, j, 1, ghost] = -pv[q, j, 1, inner]
+            pv[j, 0, ghost] = pv[j, 0, inner]
+            pv[j, 1, ghost] = -pv[j, 1, inner]
             if parity == 1:
-                s = 1 if side == 0 else n
-                pv[C, j, 1, s] = 0.0
-                outer, own = (L, R) if side == 0 else (R, L)
-                pv[outer, j, 0, s] = pv[own, j, 0, s]
-                pv[outer, j, 1, s] = -pv[own, j, 1, s]
+                pv[j, 1, 1 if side == 0 else n] = 0.0
     return beta, pv
 
 
@@ -441,7 +420,7 @@ def correct(rc, beta, pv, content, m_content, parity, coef, iopt, fopt, dt):
     # Simpson in time of the mass flux at the centres.
     fh = np.empty(Lc)
     for i in range(Lc):
-        fh[i] = wt0 * (pv[C, 0, 1, i] + pv[C, 2, 1, i]) + wt1 * pv[C, 1, 1, i]
+        fh[i] = wt0 * (pv[0, 1, i] + pv[2, 1, i]) + wt1 * pv[1, 1, i]
     # Draining limiter (as in `kernels.correct`): outgoing fluxes of a new cell
     # that would take out more than it holds are scaled by content/outflow.
     factor = np.ones(Lc)
@@ -470,14 +449,13 @@ def correct(rc, beta, pv, content, m_content, parity, coef, iopt, fopt, dt):
         pr = 0.0
         for j in range(3):
             w = wt1 if j == 1 else wt0
-            hh, mm = pv[C, j, 0, i], pv[C, j, 1, i]
+            hh, mm = pv[j, 0, i], pv[j, 1, i]
             cv += w * mm * _velocity(hh, mm, h_dry)
             pr += w * 0.5 * hh * hh
         conv[i] = cv * factor[i]
         press[i] = pr
     # Source and friction densities integrated in time (Simpson) at each centre and
-    # at each right face (the mean of the two one-sided predictions there), and
-    # the largest wave speed of each cell over the step.
+    # at each right face, and the largest wave speed of each cell over the step.
     drive_c = np.zeros(Lc)
     fric_c = np.zeros(Lc)
     drive_f = np.zeros(Lc)
@@ -488,15 +466,20 @@ def correct(rc, beta, pv, content, m_content, parity, coef, iopt, fopt, dt):
     for t in range(3):
         w = wt1 if t == 1 else wt0
         for i in range(Lc):
-            hh, mm = pv[C, t, 0, i], pv[C, t, 1, i]
+            hh, mm = pv[t, 0, i], pv[t, 1, i]
             uu = _velocity(hh, mm, h_dry)
             drive_c[i] += w * hh * dc[i]
             fric_c[i] += w * hh * max(rcf[i] + qc[i] * uu * uu, 0.0)
             bmax = max(b_act[i], b_pass[i])
             speed[i] = max(speed[i], abs(uu) + np.sqrt(bmax * max(hh, 0.0)))
         for i in range(Lc - 1):
-            hh = 0.5 * (pv[R, t, 0, i] + pv[L, t, 0, i + 1])
-            mm = 0.5 * (pv[R, t, 1, i] + pv[L, t, 1, i + 1])
+            # At the face: the mean of the two one-sided values of the quadratics
+            # at t, moved on by the mean of the two centres' predicted changes
+            # (their difference from the face's own is O(dt dx^2)).
+            hh = max(0.5 * (point_value(rc, 0, i, 0.5) + point_value(rc, 0, i + 1, -0.5)
+                            + (pv[t, 0, i] - pv[0, 0, i]) + (pv[t, 0, i + 1] - pv[0, 0, i + 1])), 0.0)
+            mm = 0.5 * (point_value(rc, 1, i, 0.5) + point_value(rc, 1, i + 1, -0.5)
+                        + (pv[t, 1, i] - pv[0, 1, i]) + (pv[t, 1, i + 1] - pv[0, 1, i + 1]))
             uu = _velocity(hh, mm, h_dry)
             drive_f[i] += w * hh * df[i]
             fric_f[i] += w * hh * max(rf[i] + qf[i] * uu * uu, 0.0)
@@ -512,8 +495,8 @@ def correct(rc, beta, pv, content, m_content, parity, coef, iopt, fopt, dt):
         b = a + 1
         if switching:
             # One K per new cell from sign(u_b - u_a) at mid-step (docs/rest.md).
-            ua = _velocity(pv[C, 1, 0, a], pv[C, 1, 1, a], h_dry)
-            ub = _velocity(pv[C, 1, 0, b], pv[C, 1, 1, b], h_dry)
+            ua = _velocity(pv[1, 0, a], pv[1, 1, a], h_dry)
+            ub = _velocity(pv[1, 0, b], pv[1, 1, b], h_dry)
             du = ub - ua
             if abs(du) <= rounding * (abs(ua) + abs(ub)):
                 du = 0.0
