@@ -44,7 +44,7 @@ class RunRecord:
     last_good: bool = False
 
 
-def integrate(backend, times, progress=None):
+def integrate(backend, times, progress=None, on_step=None):
     """Advance `backend` through the output `times`, landing on each exactly.
 
     Parameters
@@ -54,6 +54,9 @@ def integrate(backend, times, progress=None):
         Increasing output times (>= 0).
     progress : callable, optional
         Called as ``progress(t, t_end)`` after every step.
+    on_step : callable, optional
+        Called as ``on_step(state, t)`` with the initial state and after every
+        accepted step (per-step accumulators, `avaflow1d.output.peaks.Peaks`).
 
     Returns
     -------
@@ -68,6 +71,8 @@ def integrate(backend, times, progress=None):
     t_end = times[-1]
     try:
         backend.check(state, t)
+        if on_step is not None:
+            on_step(state, t)
         for t_out in times:
             while t < t_out:
                 remaining = t_out - t
@@ -94,6 +99,8 @@ def integrate(backend, times, progress=None):
                 t_new = t_out if n == 1 else t + dt
                 backend.check(new, t_new)
                 state, t = new, t_new
+                if on_step is not None:
+                    on_step(state, t)
                 record.steps += backend.steps_per_call()
                 if progress is not None:
                     progress(t, t_end)
@@ -137,6 +144,7 @@ def run(scene, solver=None, *, overrides=(), progress=None, raise_on_failure=Tru
     xarray.Dataset
     """
     from .output.dataset import build_dataset
+    from .output.peaks import Peaks
     from .scene import load_scene
     from .solvers import Problem, get_solver
 
@@ -152,8 +160,9 @@ def run(scene, solver=None, *, overrides=(), progress=None, raise_on_failure=Tru
     if backend_cls.name != scene.solver.name:
         scene_options = {k: v for k, v in scene_options.items() if k in backend_cls.option_names()}
     backend = backend_cls(Problem.from_scene(scene), **{**scene_options, **options})
-    record = integrate(backend, scene.output.times, progress)
-    ds = build_dataset(scene, backend, record)
+    peaks = Peaks(backend)
+    record = integrate(backend, scene.output.times, progress, on_step=peaks)
+    ds = build_dataset(scene, backend, record, peaks=peaks)
     if record.status != "success" and raise_on_failure:
         raise SimulationFailed(record.message, time=record.times[-1], dataset=ds)
     return ds

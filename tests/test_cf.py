@@ -7,7 +7,7 @@ import xarray as xr
 
 import avaflow1d
 from avaflow1d.comparison import compare
-from avaflow1d.output.attrs import TIME_UNITS
+from avaflow1d.output.attrs import LEGACY_TIME_UNITS, TIME_UNITS
 from avaflow1d.output.io import write_netcdf
 from avaflow1d.output.table import annotate_table
 from avaflow1d.scene import load_scene_dict
@@ -52,6 +52,7 @@ KINDS = {
     "physical run": lambda: avaflow1d.run(load_scene_dict(PHYSICAL)),
     "shock run": lambda: avaflow1d.run(load_scene_dict(scene_doc(SHOCK, output__times=[0.0, 1.0]))),
     "map profile run": lambda: avaflow1d.run(load_scene_dict(map_profile())),
+    "map profile run without CRS": lambda: avaflow1d.run(load_scene_dict(map_profile(crs=None))),
     "diff": lambda: compare(_cap(), avaflow1d.run(load_scene_dict(
         scene_doc(CAP, output__times=[0.0, 1.0], solver__reconstruction="minmod", domain__cells=60)))),
     "exact diff": lambda: compare(_cap(), exact=True),
@@ -64,10 +65,26 @@ KINDS = {
 }
 
 
+#: The one finding the checker makes on every file with a time axis.  The time
+#: coordinate is elapsed time since the release in plain seconds (output/attrs.py):
+#: CF 4.4 makes a variable a (calendar) time coordinate only with units "<unit>
+#: since <date>", and a simulation has no date.  The IOOS checker (6.1) asks any
+#: coordinate *named* "time" for standard_name "time", which in turn it allows only
+#: with "since" units; and xarray decodes every "since" into datetimes.  No honest
+#: unit string satisfies all three, so this test pins the checker's finding to this
+#: one name rule: anything else it reports fails.
+TIME_NAME_RULE = ("§5.1 Independent Latitude, Longitude, Vertical, and Time Axes: Coordinate variable "
+                  "'time' should have standard_name='time', found: 'None'")
+
+
 @pytest.mark.parametrize("kind", list(KINDS), ids=str)
 def test_checker_clean(kind, tmp_path):
-    path = write_netcdf(KINDS[kind](), tmp_path / "out.nc")
+    ds = KINDS[kind]()
+    path = write_netcdf(ds, tmp_path / "out.nc")
     failed = check(path)
+    if "time" in ds.dims:
+        assert failed["high"] and set(failed["high"]) == {TIME_NAME_RULE}
+        failed["high"] = []
     assert failed == {"high": [], "medium": [], "low": []}
 
 
@@ -78,17 +95,51 @@ def test_benchmark_table_attributes():
     assert "units" not in table.solver.attrs and table.attrs["Conventions"] == "CF-1.11"
 
 
-def test_time_coordinate_is_cf_and_stays_float(tmp_path):
-    ds = _cap()
-    assert ds.time.attrs["units"] == TIME_UNITS and ds.time.attrs["standard_name"] == "time"
-    assert "sqrt(L/g)" in ds.time.attrs["comment"]  # a dimensionless run says what its time is
-    path = write_netcdf(ds, tmp_path / "t.nc")
-    with xr.open_dataset(path) as again:
-        assert again.time.dtype == np.float64
-        np.testing.assert_array_equal(again.time.values, [0.0, 1.0])
+def test_time_coordinate_is_elapsed_seconds(tmp_path):
     from cf_units import Unit  # what CF tools (UDUNITS) make of it
 
-    assert Unit(TIME_UNITS).is_time_reference()
+    ds = avaflow1d.run(load_scene_dict(scene_doc(PHYSICAL, output__times=["0 s", "3 s", "6 s"])))
+    assert ds.time.attrs == {"long_name": "time since release", "units": "s"} and TIME_UNITS == "s"
+    unit = Unit(TIME_UNITS)
+    assert unit.is_convertible(Unit("minute")) and not unit.is_time_reference()
+    path = write_netcdf(ds, tmp_path / "t.nc")
+    with xr.open_dataset(path) as again:   # default arguments
+        assert again.time.dtype == np.float64
+        np.testing.assert_array_equal(again.time.values, [0.0, 3.0, 6.0])
+        np.testing.assert_array_equal(again.h.sel(time=6.0).values, ds.h.isel(time=2).values)
+    dimensionless = _cap()
+    assert dimensionless.time.attrs["units"] == "1" and "sqrt(L/g)" in dimensionless.time.attrs["comment"]
+
+
+@pytest.mark.parametrize("kind", [k for k in KINDS if "table" not in k], ids=str)
+def test_every_kind_opens_with_float_time(kind, tmp_path):
+    ds = KINDS[kind]()
+    path = write_netcdf(ds, tmp_path / "k.nc")
+    with xr.open_dataset(path) as again:   # default arguments
+        assert again.time.dtype == np.float64 and "since" not in again.time.attrs["units"].lower()
+        last = float(ds.time[-1])
+        timed = [v for v in ds.data_vars if "time" in ds[v].dims]
+        xr.testing.assert_equal(again[timed].sel(time=last).load(), ds[timed].sel(time=last))
+
+
+def test_files_with_the_old_time_units_still_open(tmp_path):
+    import netCDF4
+
+    from avaflow1d.commands.common import read_dataset
+
+    ds = _cap()
+    path = write_netcdf(ds, tmp_path / "old.nc")
+    with netCDF4.Dataset(path, "a") as nc:   # as files before the change were written
+        nc["time"].units = LEGACY_TIME_UNITS
+        nc["time"].standard_name = "time"
+        nc["time"].calendar = "proleptic_gregorian"
+    for opened in (xr.open_dataset(path), read_dataset(path)):
+        with opened as old:
+            assert old.time.dtype == np.float64
+            np.testing.assert_array_equal(old.time.values, [0.0, 1.0])
+            np.testing.assert_array_equal(old.h.sel(time=1.0).values, ds.h.sel(time=1.0).values)
+    diff = compare(path, ds)       # the readers compare it with a new run
+    assert float(np.abs(diff.h_diff).max()) == 0.0
 
 
 @pytest.mark.parametrize("kind", ["dimensionless run", "physical run", "map profile run", "diff",
@@ -101,8 +152,7 @@ def test_pint_quantify_and_back(kind, tmp_path):
     path = write_netcdf(KINDS[kind](), tmp_path / "q.nc")
     with xr.open_dataset(path) as ds:
         ds.load()
-    # The time coordinate's units hold a CF reference time, which pint does not parse.
-    skip = {"time": None} if "time" in ds.variables else {}
+    skip = {}
     quantified = ds.pint.quantify(unit_registry=ureg, **skip)
     for name, var in ds.variables.items():
         if "units" in var.attrs and name not in skip and name not in ds.dims:
@@ -128,8 +178,10 @@ def test_map_coordinates_and_grid_mapping(tmp_path):
     east, north = track.easting_northing(ds.x.values)
     np.testing.assert_allclose(ds.easting.values, east)
     np.testing.assert_allclose(ds.northing.values, north)
-    assert ds.easting.attrs["standard_name"] == "projection_x_coordinate"
-    assert ds.northing.attrs["standard_name"] == "projection_y_coordinate"
+    # The projection standard names are the track line's (one variable each).
+    assert ds.track_node_easting.attrs["standard_name"] == "projection_x_coordinate"
+    assert ds.track_node_northing.attrs["standard_name"] == "projection_y_coordinate"
+    assert "standard_name" not in ds.easting.attrs and "standard_name" not in ds.northing.attrs
     assert ds.easting.attrs["units"] == "m" and ds.easting.dims == ("x",)
     assert ds.h.attrs["grid_mapping"] == "crs" and ds.crs.attrs["grid_mapping_name"] == "oblique_mercator"
     assert "CH1903+ / LV95" in ds.crs.attrs["crs_wkt"]
@@ -141,10 +193,35 @@ def test_map_coordinates_and_grid_mapping(tmp_path):
         xr.testing.assert_identical(back.load(), ds)
 
 
+@pytest.mark.parametrize("crs", ["EPSG:2056", None], ids=["crs", "no-crs"])
+def test_track_geometry_round_trips_through_cf_xarray(crs, tmp_path):
+    """The map-profile file's CF geometry container decodes to the track's line."""
+    pytest.importorskip("shapely")
+    from cf_xarray.geometry import cf_to_shapely
+
+    from avaflow1d.topography import build_track
+
+    scene = load_scene_dict(map_profile(crs=crs))
+    ds = avaflow1d.run(scene)
+    east, north = build_track(scene.topography).map_line(scene.domain.x_min, scene.domain.x_max)
+    path = write_netcdf(ds, tmp_path / "geometry.nc")
+    with xr.open_dataset(path) as back:
+        lines = cf_to_shapely(back.load(), container="track_geometry")
+    assert lines.shape == (1,) and lines[0].item().geom_type == "LineString"
+    np.testing.assert_array_equal(np.asarray(lines[0].item().coords), np.column_stack([east, north]))
+    # the domain's ends on the line, and its horizontal length (to the rounding of
+    # coordinates of size 2.6e6 over a 238 m line)
+    np.testing.assert_allclose(lines[0].item().length, (scene.domain.x_max - scene.domain.x_min)
+                               * np.cos(np.arctan(0.7)), rtol=1e-10)
+    assert lines.attrs.get("grid_mapping") == ("crs" if crs else None)
+    assert ds.track_geometry.attrs["geometry_type"] == "line"
+    assert ds.track_node_count.values.tolist() == [len(east)]
+
+
 def test_map_profile_without_crs():
     ds = avaflow1d.run(load_scene_dict(map_profile(crs=None)))
     assert "easting" in ds.coords and "crs" not in ds.variables
-    assert "grid_mapping" not in ds.h.attrs
+    assert "grid_mapping" not in ds.h.attrs and "grid_mapping" not in ds.track_geometry.attrs
 
 
 def test_plane_runs_have_no_map_coordinates():

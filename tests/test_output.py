@@ -65,8 +65,8 @@ def test_physical_units_are_udunits_strings():
     from avaflow1d.output.attrs import TIME_UNITS
     from avaflow1d.units import registry
 
-    # CF wants a reference time on the time coordinate (see output/attrs.py).
-    assert ds["time"].attrs["units"] == TIME_UNITS and TIME_UNITS.startswith("s Since ")
+    # Elapsed seconds since the release, not a calendar time (see output/attrs.py).
+    assert ds["time"].attrs["units"] == TIME_UNITS == "s"
     ureg = registry()
     for u in units.values():
         ureg.Unit(u)  # every string parses with the package's registry

@@ -12,6 +12,8 @@ __all__ = [
     "TABLE_VARIABLES",
     "UNITS",
     "TIME_UNITS",
+    "LEGACY_TIME_UNITS",
+    "is_legacy_time",
     "units_for",
     "attributes",
     "crs_attributes",
@@ -40,12 +42,17 @@ UNITS = {
     "none": "1",
 }
 
-# CF wants a reference time on a time coordinate.  "Since" is capitalised on
-# purpose: UDUNITS (and so the CF checker, cf-units and cftime) reads the keyword
-# without regard to case, while xarray decodes only a lower-case "since" into
-# datetimes; time since release stays a plain float when a file is opened.  The
-# reference date is arbitrary (the release), the calendar never matters.
-TIME_UNITS = "s Since 1970-01-01 00:00:00"
+#: Units of the time coordinate of a physical run: elapsed seconds since the
+#: release, a duration and not a calendar time (CF 4.4 makes a time coordinate a
+#: calendar axis only with "since" and a reference date, which a simulation does
+#: not have).  xarray, UDUNITS tools and CF checkers all read a plain "s" the same
+#: way, and `xr.open_dataset` gives float seconds.
+TIME_UNITS = "s"
+
+#: The time units files written before had: a fake calendar reference whose
+#: capital "S" kept xarray from decoding it.  Such files still open as float
+#: seconds (see `is_legacy_time`).
+LEGACY_TIME_UNITS = "s Since 1970-01-01 00:00:00"
 
 #: Kinds measured in SI whether or not the run is dimensionless.
 _ALWAYS_SI = {"wall_time": "s", "rate": "s-1"}
@@ -55,8 +62,7 @@ VARIABLES = {
     # No axis="X": CF checkers take an X axis without a projection standard name for
     # longitude, and arc length along a track is neither.
     "x": dict(kind="length", long_name="distance along the track (arc length)"),
-    "time": dict(kind="reftime", long_name="time since release", standard_name="time", axis="T",
-                 calendar="proleptic_gregorian", units_metadata="leap_seconds: none"),
+    "time": dict(kind="elapsed", long_name="time since release"),
     "h": dict(kind="length", long_name="avalanche thickness normal to the bed (cell average)"),
     "m": dict(kind="discharge", long_name="depth-integrated momentum per unit width and density (h u)"),
     "u": dict(kind="velocity", long_name="depth-averaged velocity along the track"),
@@ -69,9 +75,29 @@ VARIABLES = {
     "kappa": dict(kind="curvature", long_name="curvature of the track (-d zeta/dx)"),
     "z_b": dict(kind="length", long_name="bed elevation along the track"),
     "b": dict(kind="length", long_name="basal topography height above the track"),
-    "easting": dict(kind="length", long_name="easting of the track", standard_name="projection_x_coordinate"),
-    "northing": dict(kind="length", long_name="northing of the track", standard_name="projection_y_coordinate"),
+    # The projection standard names belong to the track line's node coordinates:
+    # CF checkers want exactly one variable of each per grid mapping.
+    "easting": dict(kind="length", long_name="easting of the cell centre on the track",
+                    comment="map position in the grid mapping crs; the track as a line is the "
+                            "CF geometry track_geometry"),
+    "northing": dict(kind="length", long_name="northing of the cell centre on the track",
+                     comment="map position in the grid mapping crs; the track as a line is the "
+                             "CF geometry track_geometry"),
     "crs": dict(kind=None, long_name="coordinate reference system of easting and northing"),
+    # No cell_methods "time: maximum": CF allows a standard name there, but
+    # checkers want a dimension or coordinate, and these have no time axis.
+    "h_max": dict(kind="length", long_name="peak thickness over the run (every time step)"),
+    "u_max": dict(kind="velocity", long_name="peak speed |u| over the run (every time step)"),
+    "t_arrival": dict(kind="elapsed", long_name="first time the thickness exceeded the margin "
+                      "threshold (every time step; missing: never reached)"),
+    "track_geometry": dict(kind=None, long_name="the track as a line in map coordinates (CF geometry)",
+                           geometry_type="line", node_count="track_node_count",
+                           node_coordinates="track_node_easting track_node_northing"),
+    "track_node_easting": dict(kind="length", long_name="easting of the track line's nodes",
+                               standard_name="projection_x_coordinate", axis="X"),
+    "track_node_northing": dict(kind="length", long_name="northing of the track line's nodes",
+                                standard_name="projection_y_coordinate", axis="Y"),
+    "track_node_count": dict(kind=None, long_name="number of nodes of the track line"),
 }
 
 #: Variables of a diff Dataset (`avaflow1d.compare`): "a" minus "b" on the common grid.
@@ -122,14 +148,13 @@ TABLE_VARIABLES = {
 def units_for(kind, physical):
     """CF units of a unit kind in a physical or dimensionless run.
 
-    ``"reftime"`` is the time coordinate: seconds since the release in a physical
-    run; in a dimensionless one the same string stands for the time scale
-    sqrt(L/g) (CF allows no unit-less time coordinate; the variable says so).
+    ``"elapsed"`` is time since the release: seconds in a physical run, the time
+    scale sqrt(L/g) ("1") in a dimensionless one.
     """
     if kind == "angle":
         return "degree"
-    if kind == "reftime":
-        return TIME_UNITS
+    if kind == "elapsed":
+        return TIME_UNITS if physical else "1"
     if kind in _ALWAYS_SI:
         return _ALWAYS_SI[kind]
     return UNITS[kind] if physical else "1"
@@ -145,10 +170,14 @@ def attributes(name, physical, table=None):
     out = {"long_name": entry.pop("long_name")}
     if kind is not None:
         out["units"] = units_for(kind, physical)
-    if kind == "reftime" and not physical:
-        out["comment"] = ("dimensionless time t' = t / sqrt(L/g); CF needs a time unit on a "
-                          "time coordinate, so the unit s here stands for sqrt(L/g)")
+    if kind == "elapsed" and not physical:
+        out["comment"] = "dimensionless time t' = t / sqrt(L/g)"
     return {**out, **entry}
+
+
+def is_legacy_time(var):
+    """True for a time variable written with `LEGACY_TIME_UNITS` (xarray leaves it float)."""
+    return str(var.attrs.get("units", "")).strip() == LEGACY_TIME_UNITS
 
 
 #: CF grid mappings (Appendix F) and WKT of the EPSG codes the project's scenes

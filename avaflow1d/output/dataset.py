@@ -63,7 +63,7 @@ def _json(value):
     return json.dumps({k: plain(v) for k, v in value.items()}, sort_keys=True, ensure_ascii=True)
 
 
-def build_dataset(scene, backend, record):
+def build_dataset(scene, backend, record, peaks=None):
     """The Dataset of a run.
 
     Parameters
@@ -72,6 +72,9 @@ def build_dataset(scene, backend, record):
     backend : Backend
         The backend that ran (for its grid, options and extra outputs).
     record : RunRecord
+    peaks : Peaks, optional
+        The run's per-step accumulator (`avaflow1d.output.peaks`); gives the
+        variables h_max, u_max and t_arrival.
 
     Returns
     -------
@@ -116,6 +119,12 @@ def build_dataset(scene, backend, record):
     }
     if track.has_basal:
         data["b"] = (("x",), track.b(x), A("b"))
+    if peaks is not None:
+        every = f"accumulated over {peaks.updates} states (the initial one and every step)"
+        data["h_max"] = (("x",), peaks.h_max, {**A("h_max"), "comment": every})
+        data["u_max"] = (("x",), peaks.u_max, {**A("u_max"), "comment": f"|m/h| where h > {h_dry:.3g}; {every}"})
+        data["t_arrival"] = (("x",), peaks.t_arrival,
+                             {**A("t_arrival"), "comment": f"h > {peaks.threshold:.6g}; {every}"})
     for name, (long_name, kind) in backend.OUTPUTS.items():
         data[name] = (("time",), [o.scalars.get(name, np.nan) for o in obs],
                       {"long_name": long_name, "units": units_for(kind, physical)})
@@ -142,7 +151,8 @@ def build_dataset(scene, backend, record):
     # type) to its right.
     ds.encoding["unlimited_dims"] = {"time"}
     for name in list(ds.variables):
-        no_fill = name in ("x", "time", "x_bounds", "easting", "northing", "crs")
+        no_fill = name in ("x", "time", "x_bounds", "easting", "northing", "crs", "track_geometry",
+                           "track_node_easting", "track_node_northing", "track_node_count")
         ds[name].encoding["_FillValue"] = None if no_fill else np.nan
     return ds
 
@@ -155,6 +165,7 @@ def _add_map_coordinates(ds, track, crs, physical):
     east, north = track.easting_northing(ds["x"].values)
     ds.coords["easting"] = ("x", np.asarray(east, dtype=float), attributes("easting", physical))
     ds.coords["northing"] = ("x", np.asarray(north, dtype=float), attributes("northing", physical))
+    _add_track_geometry(ds, track, physical)
     if crs:
         from .attrs import crs_attributes
 
@@ -162,6 +173,22 @@ def _add_map_coordinates(ds, track, crs, physical):
         for name, var in ds.data_vars.items():
             if "x" in var.dims and name != "x_bounds":
                 var.attrs["grid_mapping"] = "crs"
+        ds["track_geometry"].attrs["grid_mapping"] = "crs"
+
+
+def _add_track_geometry(ds, track, physical):
+    """The computed track, x_min to x_max, as a CF line geometry (CF 7.5).
+
+    Node coordinates (the domain's ends and the path vertices between them) and a
+    node count on the instance dimension ``track`` (one line): plain arrays that
+    tools reading CF 1.8 geometries (cf-xarray, GDAL) turn into a line.
+    """
+    edges = ds["x_bounds"].values
+    east, north = track.map_line(edges[0, 0], edges[-1, 1])
+    ds["track_node_easting"] = ("track_node", np.asarray(east, float), attributes("track_node_easting", physical))
+    ds["track_node_northing"] = ("track_node", np.asarray(north, float), attributes("track_node_northing", physical))
+    ds["track_node_count"] = ("track", np.array([len(east)], dtype=np.int32), attributes("track_node_count", physical))
+    ds["track_geometry"] = ((), np.int32(0), attributes("track_geometry", physical))
 
 
 def _global_attributes(scene, backend, record):

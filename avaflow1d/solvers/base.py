@@ -177,6 +177,15 @@ class Backend:
         """The state as output on the domain grid."""
         raise NotImplementedError
 
+    def grid_state(self, state):
+        """(h, m) cell averages on the domain grid, for accumulators called every step.
+
+        The default is the observation's; a backend whose state is on the grid
+        returns its arrays (read only) without copying.
+        """
+        obs = self.observe(state)
+        return obs.h, obs.m
+
     def check(self, state, t):
         """Raise `SimulationFailed` if the state is broken (NaN, h < 0, ...)."""
 

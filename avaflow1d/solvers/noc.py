@@ -278,6 +278,13 @@ class Noc(Backend):
         return Observation(state.h.copy(), state.m.copy(), front, tail,
                            state.inflow_left, state.inflow_right)
 
+    def grid_state(self, state):
+        # A full step leaves the state on the domain cells; a subclass that
+        # observes differently is asked through its observation.
+        if type(self).observe is not Noc.observe:
+            return super().grid_state(state)
+        return state.h, state.m
+
     def check(self, state, t):
         bad = ~np.isfinite(state.h) | ~np.isfinite(state.m)
         what = "a non-finite value"
