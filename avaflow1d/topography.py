@@ -5,7 +5,9 @@ Measured profiles are given as points (horizontal distance along the path, z) or
 points (easting, northing, z).  z is fitted by a cubic spline of the horizontal
 distance l (interpolating, or smoothing with ``smoothing > 0``) so that zeta and
 kappa are continuous; arc length s(l) = int sqrt(1 + z'^2) dl is integrated on a
-fine grid and inverted.
+fine grid and inverted.  A ``"dem"`` track is such a profile, its points extracted
+from the DEM along the path by the scene loader (`avaflow1d.gis`), its map line
+the path itself.
 """
 
 from __future__ import annotations
@@ -39,6 +41,8 @@ class Track:
     _z: object
     _basal: object = None
     _map: object = None
+    _line: object = None
+    _horizontal: object = None
 
     def zeta(self, x):
         """Inclination (radians, positive when the track descends with x)."""
@@ -72,10 +76,28 @@ class Track:
         return self._map is not None
 
     def easting_northing(self, x):
-        """Map coordinates of the track at arc lengths x (profiles in map points)."""
+        """Map coordinates of the track at arc lengths x (profiles in map points, DEM tracks)."""
         if self._map is None:
             raise ValueError("this track has no map coordinates")
         return self._map(np.asarray(x, dtype=float))
+
+    def horizontal_distance(self, x):
+        """Horizontal distance along the path (map plane) at arc lengths x, from the path's start."""
+        if self._horizontal is None:
+            raise ValueError("this track has no map coordinates")
+        return self._horizontal(np.asarray(x, dtype=float))
+
+    def map_line(self, lo, hi):
+        """The track between arc lengths `lo` and `hi` as a map polyline.
+
+        Returns
+        -------
+        east, north : ndarray
+            Its ends and every path vertex between them, in order.
+        """
+        if self._line is None:
+            raise ValueError("this track has no map coordinates")
+        return self._line(float(lo), float(hi))
 
 
 def build_track(topography) -> Track:
@@ -94,7 +116,7 @@ def build_track(topography) -> Track:
         )
     if topography.kind == "runout":
         return _runout(topography.inclination, topography.transition_start, topography.transition_end, basal)
-    if topography.kind == "profile":
+    if topography.kind in ("profile", "dem"):
         return _profile(topography, basal)
     raise ValueError(f"unknown topography kind {topography.kind!r}")
 
@@ -206,17 +228,39 @@ def _profile(topography, basal):
     def z(x):
         return spline(l_of(x))
 
-    mapping = None
-    if en is not None:
-        e, n = en
+    mapping = line = None
+    table = _map_table(topography, l, en)
+    if table is not None:
+        lv, e, n = table
 
         def mapping(x):
             lx = l_of(x)
-            return np.interp(lx, l, e), np.interp(lx, l, n)
+            return np.interp(lx, lv, e), np.interp(lx, lv, n)
+
+        def line(lo, hi):
+            a, b = float(l_of(lo)), float(l_of(hi))
+            nodes = np.concatenate([[a], lv[(lv > a) & (lv < b)], [b]])
+            return np.interp(nodes, lv, e), np.interp(nodes, lv, n)
 
     # Straight unless the total turning exceeds a micro-radian (map coordinates of
     # size 1e6 leave rounding noise in the second derivative).
     turning = float(np.max(np.abs(d2(fine) / (1.0 + d1(fine) ** 2) ** 1.5))) * (s[-1] - s[0])
     curved = turning > 1e-6
-    return Track("profile", curved=curved, has_basal=basal is not None,
-                 _zeta=zeta, _kappa=kappa, _z=z, _basal=basal, _map=mapping)
+    return Track(topography.kind, curved=curved, has_basal=basal is not None,
+                 _zeta=zeta, _kappa=kappa, _z=z, _basal=basal, _map=mapping, _line=line,
+                 _horizontal=None if table is None else l_of)
+
+
+def _map_table(topography, l, en):
+    """(horizontal distance, easting, northing) of the track's map line, or None.
+
+    A map profile's line is its points; a DEM track's is the path (its profile
+    points are on the path, at distances measured along it from its first vertex).
+    """
+    if en is not None:
+        return l, en[0], en[1]
+    path = getattr(topography, "path_line", None)
+    if path is None:
+        return None
+    e, n = np.asarray(path["easting"], float), np.asarray(path["northing"], float)
+    return np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(e), np.diff(n)))]), e, n

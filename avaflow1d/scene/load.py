@@ -92,6 +92,9 @@ _REPLACES = {
     ("output", "until"): ("times",),
     ("topography", "file"): ("points",),
     ("topography", "points"): ("file",),
+    ("topography", "dem"): ("dem_sha256",),
+    ("topography", "path"): ("path_points", "path_sha256", "path_layer"),
+    ("topography", "path_points"): ("path", "path_sha256", "path_layer"),
 }
 
 
@@ -138,6 +141,7 @@ def load_scene_dict(doc, source=None, base_dir=None):
     setting = Setting(units == "physical")
 
     _resolve_files(doc, base_dir)
+    _resolve_dem(doc, base_dir, setting)
 
     resolved, values = {}, {}
     for name, section in SECTIONS.items():
@@ -243,6 +247,80 @@ def _resolve_files(doc, base_dir):
     del topo["file"]
 
 
+def _resolve_dem(doc, base_dir, setting):
+    """Make a DEM track's file names absolute and record (or check) their sha256.
+
+    The resolved document then names the files wherever it is read again (a
+    rerun), and a file whose sha256 differs from a recorded one is refused.
+    """
+    topo = doc.get("topography")
+    if not isinstance(topo, dict) or topo.get("kind") != "dem":
+        return
+    if not setting.physical:
+        raise SceneError("topography.kind", '"dem" needs units = "physical" (a DEM is in metres)')
+    from .. import gis
+
+    gis.require("topography.kind", 'topography.kind = "dem"')
+    if "path" in topo and "path_points" in topo:
+        raise SceneError("topography.path", "give either path or path_points, not both")
+    if "path" not in topo and "path_points" not in topo:
+        raise SceneError("topography.path", 'is missing: a DEM track needs path = "FILE" or '
+                                            "path_points = {easting = [...], northing = [...]}")
+    for key in ("dem", "path"):
+        if key not in topo:
+            continue
+        name = topo[key]
+        if not isinstance(name, str):
+            raise SceneError(f"topography.{key}", f"{_fmt(name)} is not a file name")
+        path = gis.resolve(name, base_dir)
+        try:
+            digest = gis.file_sha256(path)
+        except OSError as exc:
+            raise SceneError(f"topography.{key}", f"{_fmt(name)}: cannot read: {exc.strerror}") from None
+        recorded = topo.get(f"{key}_sha256")
+        if recorded is not None and recorded != digest:
+            raise SceneError(f"topography.{key}", f"{_fmt(path)} has changed: its sha256 is {digest}, the "
+                                                  f"scene records {recorded} (topography.{key}_sha256)")
+        topo[key] = path
+        topo[f"{key}_sha256"] = digest
+
+
+def _dem_track(t, domain):
+    """Read a DEM track's files and extract its profile (avaflow1d.gis)."""
+    from .. import gis
+
+    dem = gis.read_dem(t["dem"])
+    dem_crs = dem.crs
+    if t.get("crs") is not None and gis.parse_crs(t["crs"], "topography.crs") != dem_crs:
+        raise SceneError("topography.crs", f"{_fmt(t['crs'])} is not the DEM's CRS ({dem_crs.name})")
+    given = None if t.get("path_crs") is None else gis.parse_crs(t["path_crs"], "topography.path_crs")
+    if t.get("path") is not None:
+        key = "topography.path"
+        east, north, source = gis.read_path(t["path"], layer=t.get("path_layer"))
+        if source is None and given is None:
+            raise SceneError(key, f"{_fmt(t['path'])} has no CRS: give topography.path_crs")
+        if source is not None and given is not None and source != given:
+            raise SceneError("topography.path_crs", f"{_fmt(t['path_crs'])} is not the CRS of the path "
+                                                    f"file ({source.name})")
+        source = source or given
+    else:
+        key = "topography.path_points"
+        east, north = t["path_points"]["easting"], t["path_points"]["northing"]
+        source = given or dem_crs
+    try:
+        east, north = gis.path_in_crs(east, north, source, dem_crs, 0.5 * dem.cell)
+    except ValueError as exc:
+        raise SceneError(key, str(exc)) from None
+    spacing = t.get("spacing") or 2.0 * dem.cell
+    profile = gis.dem_profile(dem, east, north, spacing, key)
+    return dict(
+        points=MappingProxyType({"x": tuple(map(float, profile["x"])), "z": tuple(map(float, profile["z"]))}),
+        path_line=MappingProxyType({"easting": tuple(map(float, profile["easting"])),
+                                    "northing": tuple(map(float, profile["northing"]))}),
+        crs=gis.crs_name(dem_crs),
+    )
+
+
 def _read_csv(text, name):
     rows = [r for r in csv.reader(io.StringIO(text)) if r and not r[0].lstrip().startswith("#")]
     if not rows:
@@ -333,6 +411,10 @@ def _topography(t, raw, domain):
                     "topography.points", "has repeated map points: arc length must increase strictly"
                 )
         points = MappingProxyType(dict(points))
+    extracted = {}
+    if kind == "dem":
+        extracted = _dem_track(t, domain)
+        points = extracted["points"]
     topography = Topography(
         kind=kind,
         inclination=t.get("inclination"),
@@ -340,17 +422,27 @@ def _topography(t, raw, domain):
         transition_end=t.get("transition_end"),
         points=points,
         smoothing=t.get("smoothing") or 0.0,
-        crs=t.get("crs"),
+        crs=extracted.get("crs", t.get("crs")),
         basal=basal,
+        dem=t.get("dem"),
+        path=t.get("path"),
+        path_layer=t.get("path_layer"),
+        path_points=None if t.get("path_points") is None else MappingProxyType(dict(t["path_points"])),
+        path_crs=t.get("path_crs"),
+        spacing=t.get("spacing"),
+        dem_sha256=t.get("dem_sha256"),
+        path_sha256=t.get("path_sha256"),
+        path_line=extracted.get("path_line"),
     )
-    if kind == "profile":
+    if kind in ("profile", "dem"):
         from ..topography import track_extent
 
         start, end = track_extent(topography)
         if domain.x_min < start - 1e-9 * abs(end) or domain.x_max > end + 1e-9 * abs(end):
             raise SceneError(
                 "domain.x_max" if domain.x_max > end else "domain.x_min",
-                f"the domain [{domain.x_min:g}, {domain.x_max:g}] leaves the profile, "
+                f"the domain [{domain.x_min:g}, {domain.x_max:g}] leaves the "
+                f"{'profile' if kind == 'profile' else 'track along the path'}, "
                 f"whose arc length runs over [{start:.6g}, {end:.6g}]",
             )
     return topography

@@ -52,7 +52,11 @@ class Topography:
     """Track geometry as given; `avaflow1d.topography.Track` evaluates it.
 
     `points` holds the profile columns (``x, z`` or ``easting, northing, z``),
-    `basal` the optional ``x, b`` table of basal topography.
+    `basal` the optional ``x, b`` table of basal topography.  A ``"dem"`` track
+    keeps what it was made from (`dem`, `path` or `path_points`, `path_crs`,
+    `spacing` and the files' sha256) and what the loader extracted: `points`
+    ``x, z`` (horizontal distance along the path, fitted elevation) and
+    `path_line`, the path's ``easting, northing`` in the DEM's CRS (`crs`).
     """
 
     kind: str
@@ -63,6 +67,15 @@ class Topography:
     smoothing: float = 0.0
     crs: str | None = None
     basal: Mapping | None = None
+    dem: str | None = None
+    path: str | None = None
+    path_layer: str | None = None
+    path_points: Mapping | None = None
+    path_crs: str | None = None
+    spacing: float | None = None
+    dem_sha256: str | None = None
+    path_sha256: str | None = None
+    path_line: Mapping | None = None
 
 
 @dataclass(frozen=True)

@@ -23,6 +23,8 @@ def _kind(key):
         return "table {" + "} or {".join(sets) + "}"
     if key.kind == "times":
         return "list of times"
+    if key.kind == "map_points":
+        return "table {easting northing} (numbers in the CRS's units)"
     return {"int": "integer", "number": "number", "str": "string", "path": "file name",
             "bool": "true \\| false"}.get(key.kind, key.kind)
 

@@ -52,7 +52,8 @@ class Key:
         Key name inside its section.
     kind : str
         ``"str"``, ``"choice"``, ``"int"``, ``"number"``, ``"bool"``, ``"path"``,
-        ``"times"`` (a list of times), ``"table"`` (columns of numbers) or a
+        ``"times"`` (a list of times), ``"table"`` (columns of numbers),
+        ``"map_points"`` (easting/northing columns in their CRS's units) or a
         quantity kind of `avaflow1d.units.QUANTITY_KINDS` (``"length"``, ...).
     default : object
         Default as a user would write it in a physical scene (`REQUIRED` if none);
@@ -144,6 +145,8 @@ class Key:
             return tuple(out)
         if kind == "table":
             return self._convert_table(value, setting, where)
+        if kind == "map_points":
+            return _convert_map_points(value, where)
         if kind in QUANTITY_KINDS:
             magnitude = quantity(value, kind, setting, where)
             shown = math.degrees(magnitude) if kind == "angle" else magnitude
@@ -202,6 +205,31 @@ class Key:
             for v in columns[name]:
                 self._check_finite(v, f"{where}.{name}")
         return columns
+
+
+def _convert_map_points(value, where):
+    """Map vertices ``{easting = [...], northing = [...]}``: plain numbers in their CRS's units."""
+    if not isinstance(value, dict):
+        raise SceneError(where, f"{_fmt(value)} is not an inline table {{easting = [...], northing = [...]}}")
+    if "units" in value:
+        raise SceneError(f"{where}.units", "map coordinates are in the units of their CRS (path_crs); "
+                                          "give plain numbers")
+    if set(value) != {"easting", "northing"}:
+        raise SceneError(where, f"has columns ({', '.join(sorted(value))}), expected (easting, northing)")
+    out = {}
+    for name in ("easting", "northing"):
+        col = value[name]
+        if not isinstance(col, list) or not all(
+            isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in col
+        ):
+            raise SceneError(f"{where}.{name}", "is not a list of finite numbers")
+        out[name] = tuple(float(v) for v in col)
+    if len(out["easting"]) != len(out["northing"]):
+        raise SceneError(where, f"columns have different lengths ({len(out['easting'])} and "
+                                f"{len(out['northing'])})")
+    if len(out["easting"]) < 2:
+        raise SceneError(where, f"has {len(out['easting'])} vertex(es), expected at least 2")
+    return out
 
 
 def _table_unit_factor(units, column, kind, setting, where):
@@ -341,7 +369,7 @@ SCHEMA = (
     Section(
         "topography",
         (
-            Key("kind", "choice", REQUIRED, "Track geometry.", choices=("plane", "runout", "profile")),
+            Key("kind", "choice", REQUIRED, "Track geometry.", choices=("plane", "runout", "profile", "dem")),
             Key("inclination", "angle", REQUIRED, "Inclination zeta of the plane or upper incline.",
                 variants=("plane", "runout"), minimum=-90.0, maximum=90.0,
                 exclusive_minimum=True, exclusive_maximum=True),
@@ -355,12 +383,33 @@ SCHEMA = (
                 variants=("profile",),
                 columns=(("x:length", "z:length"), ("easting:length", "northing:length", "z:length"))),
             Key("smoothing", "number", 0.0, "Smoothing of the profile spline (0 interpolates; larger "
-                "is smoother, in units of the squared elevation misfit).", variants=("profile",),
+                "is smoother, in units of the squared elevation misfit).", variants=("profile", "dem"),
                 minimum=0.0),
             Key("source_file", "str", None, "The CSV file the points were read from (set by the loader).",
                 variants=("profile",)),
-            Key("crs", "str", None, "Coordinate reference system of easting/northing (e.g. \"EPSG:2056\").",
-                variants=("profile",)),
+            Key("crs", "str", None, "Coordinate reference system of easting/northing (e.g. \"EPSG:2056\"); "
+                "for a DEM set from its file (given, it must be the DEM's).", variants=("profile", "dem")),
+            Key("dem", "path", REQUIRED, "Elevation raster (GeoTIFF or any raster GDAL reads; band 1, "
+                "metres) in a projected CRS, relative to the scene file; needs avaflow1d[gis] "
+                "(docs/gis.md).", variants=("dem",), physical_only=True),
+            Key("path", "path", None, "Line file of the track, drawn downslope (GeoJSON, GeoPackage, "
+                "shapefile; one line feature), relative to the scene file.", variants=("dem",),
+                physical_only=True),
+            Key("path_layer", "str", None, "Layer of the path file [default: its only layer].",
+                variants=("dem",), physical_only=True),
+            Key("path_points", "map_points", None, "Inline path vertices {easting, northing}, plain "
+                "numbers in path_crs (longitude, latitude in a geographic one).", variants=("dem",),
+                physical_only=True),
+            Key("path_crs", "str", None, "CRS of path_points, or of a path file that has none "
+                "[default: the DEM's]; a path in another CRS than the DEM's is reprojected.",
+                variants=("dem",), physical_only=True),
+            Key("spacing", "length", None, "Spacing of the profile points along the path: knot spacing "
+                "of the least-squares spline fitted to the DEM [default: twice the DEM cell size].",
+                variants=("dem",), physical_only=True, minimum=0.0, exclusive_minimum=True),
+            Key("dem_sha256", "str", None, "sha256 of the DEM file (set by the loader; given, the file "
+                "must match it, so a rerun refuses a changed DEM).", variants=("dem",), physical_only=True),
+            Key("path_sha256", "str", None, "sha256 of the path file (set by the loader; given, the file "
+                "must match it).", variants=("dem",), physical_only=True),
             Key("basal", "table", None, "Basal topography b(x) above the track: {x, b}.",
                 columns=(("x:length", "b:length"),)),
         ),
