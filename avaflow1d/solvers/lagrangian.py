@@ -259,6 +259,8 @@ class Lagrangian(Backend):
         hint, _ = p.initial.integrals(b0)
         self.volume = np.asarray(hint, dtype=float)
         self.total = float(self.volume.sum())
+        self._grid_edges = p.edges
+        self._last_acceleration = None
 
     # -- protocol ----------------------------------------------------------------
     def initial_state(self):
@@ -319,6 +321,18 @@ class Lagrangian(Backend):
         return Observation(hint / dx, mint / dx, float(b[-1]), float(b[0]),
                            mass_inflow_left=-below, mass_inflow_right=-above, native=native)
 
+    def grid_state(self, state):
+        # observe()'s h and m (the same operations, so the same numbers) without
+        # its native arrays: accumulators ask for them every step.
+        b = state.b
+        u = self.synchronised(state)
+        h_cell = self.volume / np.diff(b)
+        edges = self._grid_edges
+        hint, _, _ = remap(b, h_cell, edges)
+        mint, _, _ = remap(b, h_cell * (0.5 * (u[:-1] + u[1:])), edges)
+        dx = self.problem.dx
+        return np.maximum(hint, 0.0) / dx, mint / dx
+
     def check(self, state, t):
         b, u = state.b, state.u
         bad = ~np.isfinite(b) | ~np.isfinite(u)
@@ -344,8 +358,16 @@ class Lagrangian(Backend):
         return self._kick(state.b, state.u, 0.5 * state.lag)
 
     def _kick(self, b, u, duration):
-        coef_b = self.physics.coefficients(b)
-        coef_c = self.physics.coefficients(0.5 * (b[:-1] + b[1:]))
-        accel, limit = acceleration(b, u, self.volume, coef_b, coef_c, self.ends,
-                                    self.k_gradient, self.viscosity)
+        # The synchronising half kick of an observation and the next step's kick
+        # start from the same (b, u) arrays (states are never changed in place):
+        # their acceleration is computed once.
+        memo = self._last_acceleration
+        if memo is not None and memo[0] is b and memo[1] is u:
+            accel, limit = memo[2], memo[3]
+        else:
+            coef_b = self.physics.coefficients(b)
+            coef_c = self.physics.coefficients(0.5 * (b[:-1] + b[1:]))
+            accel, limit = acceleration(b, u, self.volume, coef_b, coef_c, self.ends,
+                                        self.k_gradient, self.viscosity)
+            self._last_acceleration = (b, u, accel, limit)
         return kick(u, accel, limit, duration)
