@@ -5,4 +5,4 @@ A command module defines ``register(subparsers)``, which adds its parser and set
 ``avaflow1d --help`` stays fast.  Add a command by adding its module name here.
 """
 
-COMMANDS = ("run", "solvers", "bench", "sweep", "diff", "rerun", "plot")
+COMMANDS = ("run", "solvers", "bench", "sweep", "diff", "rerun", "plot", "export")
