@@ -227,3 +227,29 @@ def test_map_profile_without_crs():
 def test_plane_runs_have_no_map_coordinates():
     ds = _cap()
     assert "easting" not in ds.coords and "crs" not in ds.variables
+
+
+def test_dem_run_is_checker_clean_and_carries_its_line(tmp_path):
+    """A DEM track's file: CF clean (but for the time name rule) and its line decodes."""
+    pytest.importorskip("rasterio")
+    pytest.importorskip("shapely")
+    from cf_xarray.geometry import cf_to_shapely
+
+    import dem_surfaces as S
+    from avaflow1d.topography import build_track
+
+    S.write_dem(tmp_path / "dem.tif", margin=150.0)
+    mid = S.path_end(300.0)
+    end = (mid[0] + 500.0 * np.cos(S.ALPHA - 0.2), mid[1] + 500.0 * np.sin(S.ALPHA - 0.2))
+    doc = S.dem_scene(x_max="860 m", cells=86, path_points={"easting": [S.E0, mid[0], end[0]],
+                                                           "northing": [S.N0, mid[1], end[1]]})
+    scene = load_scene_dict(doc, base_dir=str(tmp_path))
+    path = write_netcdf(avaflow1d.run(scene), tmp_path / "dem.nc")
+    failed = check(path)
+    assert set(failed["high"]) == {TIME_NAME_RULE} and failed["medium"] == failed["low"] == []
+    with xr.open_dataset(path) as ds:
+        line = cf_to_shapely(ds.load(), container="track_geometry")[0].item()
+        assert ds.crs.attrs["crs_input"] == "EPSG:2056"
+    e, n = build_track(scene.topography).map_line(0.0, 860.0)
+    assert len(e) == 3   # the path's bend is a node
+    np.testing.assert_array_equal(np.asarray(line.coords), np.column_stack([e, n]))

@@ -13,7 +13,6 @@ __all__ = [
     "UNITS",
     "TIME_UNITS",
     "LEGACY_TIME_UNITS",
-    "is_legacy_time",
     "units_for",
     "attributes",
     "crs_attributes",
@@ -51,7 +50,7 @@ TIME_UNITS = "s"
 
 #: The time units files written before had: a fake calendar reference whose
 #: capital "S" kept xarray from decoding it.  Such files still open as float
-#: seconds (see `is_legacy_time`).
+#: seconds (tests/test_cf.py).
 LEGACY_TIME_UNITS = "s Since 1970-01-01 00:00:00"
 
 #: Kinds measured in SI whether or not the run is dimensionless.
@@ -173,11 +172,6 @@ def attributes(name, physical, table=None):
     if kind == "elapsed" and not physical:
         out["comment"] = "dimensionless time t' = t / sqrt(L/g)"
     return {**out, **entry}
-
-
-def is_legacy_time(var):
-    """True for a time variable written with `LEGACY_TIME_UNITS` (xarray leaves it float)."""
-    return str(var.attrs.get("units", "")).strip() == LEGACY_TIME_UNITS
 
 
 #: CF grid mappings (Appendix F) and WKT of the EPSG codes the project's scenes
