@@ -44,6 +44,7 @@ __all__ = [
     "require",
     "file_sha256",
     "Dem",
+    "dem_crs",
     "read_dem",
     "read_path",
     "parse_crs",
@@ -151,8 +152,9 @@ class Dem:
         File name, for messages.
     """
 
-    def __init__(self, z, transform, crs, name):
+    def __init__(self, z, transform, crs, name, full_extent=None):
         self.z = np.asarray(z, dtype=float)
+        self.full_extent = full_extent
         a, b, c, d, e, f = (float(v) for v in transform)
         det = a * e - b * d
         if det == 0.0:
@@ -194,39 +196,89 @@ class Dem:
 
     def extent(self):
         """(e_min, e_max, n_min, n_max) of the cell centres."""
-        rows, cols = self.z.shape
-        a, b, c, d, e, f = self.transform
-        cc = np.array([0.5, cols - 0.5, 0.5, cols - 0.5])
-        rr = np.array([0.5, 0.5, rows - 0.5, rows - 0.5])
-        east, north = a * cc + b * rr + c, d * cc + e * rr + f
-        return float(east.min()), float(east.max()), float(north.min()), float(north.max())
+        return _extent(self.transform, *self.z.shape)
 
 
-def read_dem(path, name=None, key="topography.dem"):
-    """Read band 1 of a raster GDAL reads (GeoTIFF, ...) as a `Dem`.
+def _extent(transform, rows, cols):
+    a, b, c, d, e, f = transform
+    cc = np.array([0.5, cols - 0.5, 0.5, cols - 0.5])
+    rr = np.array([0.5, 0.5, rows - 0.5, rows - 0.5])
+    east, north = a * cc + b * rr + c, d * cc + e * rr + f
+    return float(east.min()), float(east.max()), float(north.min()), float(north.max())
 
-    Refuses (`SceneError` on `key`) a raster without a CRS, in geographic
-    coordinates or in a unit other than metres, and one smaller than 2 x 2 cells.
-    """
-    import pyproj
+
+def dem_crs(path, name=None, key="topography.dem"):
+    """The CRS and cell size of a raster, refused (`SceneError` on `key`) unless projected in metres."""
     import rasterio
 
     name = name or path
     try:
         with rasterio.open(path) as src:
-            band = src.read(1, masked=True)
-            transform = src.transform
-            crs = src.crs
+            crs, transform = src.crs, src.transform
     except rasterio.errors.RasterioIOError as exc:
         raise SceneError(key, f"{name!r}: cannot read as a raster: {exc}") from None
-    crs = None if crs is None else pyproj.CRS.from_user_input(crs.to_wkt())
+    crs = _pyproj_crs(crs)
     _check_projected(crs, key, repr(name))
+    return crs, math.sqrt(abs(transform.a * transform.e - transform.b * transform.d))
+
+
+def _pyproj_crs(crs):
+    import pyproj
+
+    return None if crs is None else pyproj.CRS.from_user_input(crs.to_wkt())
+
+
+def read_dem(path, name=None, key="topography.dem", around=None):
+    """Read band 1 of a raster GDAL reads (GeoTIFF, ...) as a `Dem`.
+
+    Parameters
+    ----------
+    around : (east, north) arrays, optional
+        Read only the window covering these map points (plus two cells), not the
+        whole raster.
+
+    Refuses (`SceneError` on `key`) a raster without a CRS, in geographic
+    coordinates or in a unit other than metres, and one smaller than 2 x 2 cells.
+    """
+    import rasterio
+    from rasterio.windows import Window
+
+    name = name or path
+    try:
+        with rasterio.open(path) as src:
+            crs = _pyproj_crs(src.crs)
+            _check_projected(crs, key, repr(name))
+            window = None
+            if around is not None:
+                full = Dem(np.zeros((2, 2)), _coefficients(src.transform), crs, name)
+                r, c = full._pixel(*around)
+                r0 = int(max(0, math.floor(np.min(r)) - 2))
+                c0 = int(max(0, math.floor(np.min(c)) - 2))
+                r1 = int(min(src.height, math.ceil(np.max(r)) + 4))
+                c1 = int(min(src.width, math.ceil(np.max(c)) + 4))
+                # Entirely off the raster: a corner, so that sampling says where.
+                window = (Window(c0, r0, c1 - c0, r1 - r0) if r1 - r0 >= 2 and c1 - c0 >= 2
+                          else Window(0, 0, 2, 2))
+            band = src.read(1, window=window, masked=True)
+            coefficients = _coefficients(src.transform)
+            extent = _extent(coefficients, src.height, src.width)
+    except rasterio.errors.RasterioIOError as exc:
+        raise SceneError(key, f"{name!r}: cannot read as a raster: {exc}") from None
+    if window is not None:
+        # The window's corner (what rasterio's window_transform gives, without
+        # its Affine operator deprecation).
+        a, b, c, d, e, f = coefficients
+        c0, r0 = window.col_off, window.row_off
+        coefficients = (a, b, a * c0 + b * r0 + c, d, e, d * c0 + e * r0 + f)
     if band.shape[0] < 2 or band.shape[1] < 2:
         raise SceneError(key, f"{name!r} has {band.shape[0]} x {band.shape[1]} cells, expected at least 2 x 2")
     # Band 1 is the elevation; further bands are ignored (docs/gis.md).
     z = np.ma.filled(band.astype(float), np.nan)
-    coeffs = (transform.a, transform.b, transform.c, transform.d, transform.e, transform.f)
-    return Dem(z, coeffs, crs, name)
+    return Dem(z, coefficients, crs, name, full_extent=extent)
+
+
+def _coefficients(transform):
+    return (transform.a, transform.b, transform.c, transform.d, transform.e, transform.f)
 
 
 # -- the path ------------------------------------------------------------------------
@@ -290,7 +342,7 @@ def path_in_crs(east, north, source, target, step):
     import pyproj
 
     east, north = np.asarray(east, float), np.asarray(north, float)
-    if source is None or source == target:
+    if source is None or source.equals(target, ignore_axis_order=True):
         return east, north
     forward = pyproj.Transformer.from_crs(source, target, always_xy=True)
     ve, vn = forward.transform(east, north)
@@ -350,7 +402,7 @@ def dem_profile(dem, east, north, spacing, key):
         k = int(np.flatnonzero(~np.isfinite(z))[0])
         where = f"at easting {fe[k]:.3f}, northing {fn[k]:.3f} ({fine[k]:.2f} m along the path)"
         if not dem.inside(fe[k:k + 1], fn[k:k + 1])[0]:
-            e0, e1, n0, n1 = dem.extent()
+            e0, e1, n0, n1 = dem.full_extent or dem.extent()
             raise SceneError(key, f"leaves the DEM {dem.name!r} {where}; its cell centres span "
                                   f"easting [{e0:.3f}, {e1:.3f}], northing [{n0:.3f}, {n1:.3f}] "
                                   f"({dem.crs.name})")
@@ -439,8 +491,8 @@ def run_layers(ds, name="the run"):
         ``{layer: (geometry type, list of WKB, {field: array})}`` for
         ``"track"`` (the computed track as one line, with the run-out),
         ``"cells"`` (one point per cell at its centre, fields x, easting,
-        northing, z_b, h_max, u_max, h_final, t_arrival) and ``"runout"`` (the
-        furthest front as a point).
+        northing, z_b, h_max, u_max, h_final, t_arrival, x_runout) and
+        ``"runout"`` (the furthest front as a point).
     crs : str
         The scene's CRS (WKT).
 
@@ -484,6 +536,8 @@ def run_layers(ds, name="the run"):
         runout_e, runout_n = _along(x, east, north, x_runout)
     else:
         x_runout = t_runout = runout_e = runout_n = math.nan
+    # The same on every cell, so that a cell layer alone can be filtered by it.
+    cells["x_runout"] = np.full(len(x), x_runout)
     bounds = ds["x_bounds"].values
     track = {
         "title": np.array([str(ds.attrs.get("title", ""))], dtype=object),

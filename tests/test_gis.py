@@ -266,7 +266,8 @@ def test_export_geopackage(dem_run, tmp_path, capsys):
         assert pyproj.CRS.from_user_input(crs) == pyproj.CRS.from_user_input(scene.topography.crs)
     meta, geometry, cells, _ = _read(gpkg, "cells")
     assert len(geometry) == ds.sizes["x"] == scene.domain.cells
-    assert set(cells) >= {"x", "h_max", "u_max", "h_final", "t_arrival"}
+    assert set(cells) >= {"x", "h_max", "u_max", "h_final", "t_arrival", "x_runout"}
+    np.testing.assert_array_equal(cells["x_runout"], float(ds.x_front.max()))
     np.testing.assert_array_equal(cells["x"], ds.x.values)
     np.testing.assert_array_equal(cells["h_max"], ds.h_max.values)
     assert np.all(cells["h_max"] >= ds.h.max("time").values)      # the max over every step

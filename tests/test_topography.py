@@ -223,3 +223,19 @@ def test_dem_track_follows_a_bent_path(runout_dem):
     x = np.linspace(420.0, 440.0, 5)
     assert np.degrees(track.zeta(x)) == pytest.approx(
         math.degrees(math.atan(math.tan(S.ZETA0) * math.cos(bend))), abs=0.1)
+
+
+def test_dem_is_read_around_the_path_only(runout_dem):
+    """The loader reads the window the path needs; the profile is that of the whole raster."""
+    from avaflow1d.gis import dem_profile, read_dem
+
+    scene, _ = dem_track(runout_dem, x_max="400 m",
+                         path_points={"easting": [S.E0, S.path_end(350.0)[0]],
+                                      "northing": [S.N0, S.path_end(350.0)[1]]})
+    whole = read_dem(str(runout_dem / "dem.tif"))
+    east, north = S.E0 + np.array([0.0, 350.0]) * math.cos(S.ALPHA), S.N0 + np.array([0.0, 350.0]) * math.sin(S.ALPHA)
+    window = read_dem(str(runout_dem / "dem.tif"), around=(east, north))
+    assert window.z.size < 0.5 * whole.z.size
+    reference = dem_profile(whole, east, north, 10.0, "topography.path_points")
+    np.testing.assert_array_equal(scene.topography.points["x"], reference["x"])
+    np.testing.assert_array_equal(scene.topography.points["z"], reference["z"])

@@ -10,7 +10,7 @@ def register(sub):
         "export", help="write a map run's track and per-cell results as GIS layers",
         description="Write the track of a run in map coordinates (a DEM track or a profile in "
                     "easting/northing with a CRS) as a line layer 'track', one point per cell "
-                    "('cells': x, h_max, u_max, h_final, t_arrival, ...) and the run-out point "
+                    "('cells': x, h_max, u_max, h_final, t_arrival, x_runout, ...) and the run-out point "
                     "('runout'), in the scene's CRS. FILE.gpkg holds all three layers; with "
                     "FILE.geojson the cells go to FILE.geojson and the others to FILE.track.geojson "
                     "and FILE.runout.geojson. Needs avaflow1d[gis].")

@@ -289,9 +289,9 @@ def _dem_track(t, domain):
     """Read a DEM track's files and extract its profile (avaflow1d.gis)."""
     from .. import gis
 
-    dem = gis.read_dem(t["dem"])
-    dem_crs = dem.crs
-    if t.get("crs") is not None and gis.parse_crs(t["crs"], "topography.crs") != dem_crs:
+    dem_crs, cell = gis.dem_crs(t["dem"])
+    if t.get("crs") is not None and not gis.parse_crs(t["crs"], "topography.crs").equals(
+            dem_crs, ignore_axis_order=True):
         raise SceneError("topography.crs", f"{_fmt(t['crs'])} is not the DEM's CRS ({dem_crs.name})")
     given = None if t.get("path_crs") is None else gis.parse_crs(t["path_crs"], "topography.path_crs")
     if t.get("path") is not None:
@@ -299,7 +299,7 @@ def _dem_track(t, domain):
         east, north, source = gis.read_path(t["path"], layer=t.get("path_layer"))
         if source is None and given is None:
             raise SceneError(key, f"{_fmt(t['path'])} has no CRS: give topography.path_crs")
-        if source is not None and given is not None and source != given:
+        if source is not None and given is not None and not source.equals(given, ignore_axis_order=True):
             raise SceneError("topography.path_crs", f"{_fmt(t['path_crs'])} is not the CRS of the path "
                                                     f"file ({source.name})")
         source = source or given
@@ -308,10 +308,11 @@ def _dem_track(t, domain):
         east, north = t["path_points"]["easting"], t["path_points"]["northing"]
         source = given or dem_crs
     try:
-        east, north = gis.path_in_crs(east, north, source, dem_crs, 0.5 * dem.cell)
+        east, north = gis.path_in_crs(east, north, source, dem_crs, 0.5 * cell)
     except ValueError as exc:
         raise SceneError(key, str(exc)) from None
-    spacing = t.get("spacing") or 2.0 * dem.cell
+    dem = gis.read_dem(t["dem"], around=(east, north))
+    spacing = t.get("spacing") or 2.0 * cell
     profile = gis.dem_profile(dem, east, north, spacing, key)
     return dict(
         points=MappingProxyType({"x": tuple(map(float, profile["x"])), "z": tuple(map(float, profile["z"]))}),
