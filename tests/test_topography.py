@@ -116,9 +116,9 @@ def test_dem_track_matches_the_analytic_surface(runout_dem):
     zeta_error = np.degrees(np.abs(track.zeta(x) - S.inclination(d)))[away]
     assert zeta_error.max() < 0.1                     # measured 0.012 deg
     arc_error = np.abs(x - S.arc_length(d))[away] / np.maximum(S.arc_length(d)[away], 1.0)
-    assert arc_error.max() < 1e-4                     # measured 3e-5
+    assert arc_error.max() < 1e-4                     # measured 1e-5
     assert np.abs(track.kappa(x[plane])).max() < 1e-3  # measured 1e-4 per metre
-    np.testing.assert_allclose(track.elevation(x[away]), S.z_runout(d[away]), atol=0.02)
+    np.testing.assert_allclose(track.elevation(x[away]), S.z_runout(d[away]), atol=0.01)  # 1.2 mm
     # on the arc (40 m inside its ends) kappa is its curvature 1/R
     arc = (d > S.D1 + 40.0) & (d < S.D2 - 40.0)
     np.testing.assert_allclose(track.kappa(x[arc]), 1.0 / S.R, rtol=0.05)
