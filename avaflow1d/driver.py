@@ -70,7 +70,7 @@ class RunRecord:
         return attrs
 
 
-def integrate(backend, times, progress=None, *, budget=True, rest_span=None):
+def integrate(backend, times, progress=None, *, budget=True, rest_span=None, on_step=None):
     """Advance `backend` through the output `times`, landing on each exactly.
 
     Parameters
@@ -87,6 +87,9 @@ def integrate(backend, times, progress=None, *, budget=True, rest_span=None):
     rest_span : float, optional
         Stop once every velocity has been exactly zero (`Backend.at_rest`) for
         this long, and record the state there (the deposit).
+    on_step : callable, optional
+        Called as ``on_step(state, t)`` with the initial state and after every
+        accepted step (per-step accumulators, `avaflow1d.output.peaks.Peaks`).
 
     Returns
     -------
@@ -110,6 +113,8 @@ def integrate(backend, times, progress=None, *, budget=True, rest_span=None):
             record.budget = Budget.of(backend, state)
         if resting and backend.at_rest(state):
             rest_since = 0.0
+        if on_step is not None:
+            on_step(state, t)
         for t_out in times:
             while t < t_out:
                 goal = t_out if rest_since is None else min(t_out, rest_since + rest_span)
@@ -139,6 +144,8 @@ def integrate(backend, times, progress=None, *, budget=True, rest_span=None):
                 if record.budget is not None:
                     record.budget.update(*backend.boundary_volumes(new), t_new)
                 state, t = new, t_new
+                if on_step is not None:
+                    on_step(state, t)
                 record.steps += backend.steps_per_call()
                 if progress is not None:
                     progress(t, t_end)
@@ -216,6 +223,7 @@ def run(scene, solver=None, *, overrides=(), progress=None, raise_on_failure=Tru
     """
     from .errors import SceneError
     from .output.dataset import build_dataset
+    from .output.peaks import Peaks
     from .scene import load_scene
     from .solvers import Problem, get_solver
 
@@ -235,8 +243,10 @@ def run(scene, solver=None, *, overrides=(), progress=None, raise_on_failure=Tru
     if reason:
         raise SceneError("solver.name", f"{backend_cls.name!r} refuses this scene: {reason}")
     backend = backend_cls(Problem.from_scene(scene), **options)
-    record = integrate(backend, scene.output.times, progress, rest_span=scene.output.rest_span)
-    ds = build_dataset(scene, backend, record)
+    peaks = Peaks(backend)
+    record = integrate(backend, scene.output.times, progress, rest_span=scene.output.rest_span,
+                       on_step=peaks)
+    ds = build_dataset(scene, backend, record, peaks=peaks)
     if record.status != "success" and raise_on_failure:
         raise SimulationFailed(record.message, time=record.times[-1], dataset=ds)
     return ds
