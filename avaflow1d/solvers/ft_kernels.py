@@ -120,34 +120,23 @@ def _vel(h, m, h_dry):
 
 @njit(cache=True)
 def _layout(marg, nm, x0, dx, L):
-    """Margin cells, the far end of each margin's body and the class of every padded cell.
+    """Margin cells and the far end of each margin's body.
 
-    Returns P, d (per margin), other (padded index of the body's other end: the
-    paired margin's cell, or the ghost beyond the domain boundary) and cls (per
-    padded cell: 0 vacuum, 1 interior, 2 margin cell).
+    Returns P, d (per margin: padded index of the margin cell, distance of the
+    margin from the cell's inner face) and other (padded index of the body's other
+    end: the paired margin's cell, or the ghost beyond the domain boundary).
     """
     P = np.empty(nm, np.int64)
     d = np.empty(nm)
     other = np.empty(nm, np.int64)
     for k in range(nm):
         P[k], d[k] = locate(marg[k, MF_X], int(marg[k, MF_SIGMA]), x0, dx)
-    cls = np.ones(L, np.int8)
     for k in range(nm):
-        s = int(marg[k, MF_SIGMA])
-        if s > 0:
+        if marg[k, MF_SIGMA] > 0:
             other[k] = P[k - 1] if k > 0 and marg[k - 1, MF_SIGMA] < 0 else 0
-            stop = P[k + 1] if k + 1 < nm else L
-            for i in range(P[k] + 1, stop):
-                cls[i] = 0
         else:
             other[k] = P[k + 1] if k + 1 < nm and marg[k + 1, MF_SIGMA] > 0 else L - 1
-            start = P[k - 1] + 1 if k > 0 else 0
-            for i in range(start, P[k]):
-                cls[i] = 0
-    for k in range(nm):
-        if 0 <= P[k] < L:
-            cls[P[k]] = 2
-    return P, d, other, cls
+    return P, d, other
 
 
 @njit(cache=True)
@@ -409,19 +398,21 @@ def _near(w, i1, s, mg, room, sign, d_int, c_int, mode, dx, weno_eps):
 
 
 @njit(cache=True)
-def _margin_slopes(hh, mm, dh, dm, ch, cm, quadratic, margins, other, cls, nm, recon, fto, dx,
+def _margin_slopes(hh, mm, dh, dm, ch, cm, quadratic, margins, other, nm, recon, fto, dx,
                    weno_eps, band_ok):
-    """Put the margin cells in place in the slopes: zero in margin cells and vacuum,
+    """Put the margin cells in place in the slopes: zero in the margin cells and the
+    vacuum next to them (further out the averages are 0, and so are their slopes),
     the near-margin rule next to each margin cell, MC slopes in a band behind it
     for the limited linear reconstructions."""
     L = len(hh)
-    for i in range(L):
-        if cls[i] != 1:
-            dh[i] = 0.0
-            dm[i] = 0.0
-            if quadratic:
-                ch[i] = 0.0
-                cm[i] = 0.0
+    for k in range(nm):
+        for i in (margins[k].P, margins[k].P + margins[k].sigma):
+            if 0 <= i < L:
+                dh[i] = 0.0
+                dm[i] = 0.0
+                if quadratic:
+                    ch[i] = 0.0
+                    cm[i] = 0.0
     band = fto[FTI_BAND]
     banded = False
     for r in _BANDED:
@@ -431,7 +422,7 @@ def _margin_slopes(hh, mm, dh, dm, ch, cm, quadratic, margins, other, cls, nm, r
         mg = margins[k]
         s, P = mg.sigma, mg.P
         i1 = P - s
-        if not (0 < i1 < L - 1) or cls[i1] != 1:
+        if not (0 < i1 < L - 1) or s * (i1 - other[k]) <= 0:
             continue
         room = s * (i1 - other[k]) - 1
         for field in range(2):
@@ -459,7 +450,7 @@ def _margin_slopes(hh, mm, dh, dm, ch, cm, quadratic, margins, other, cls, nm, r
                 # (docs/front_tracking.md, "Every reconstruction"): MC there.
                 for j in range(2, 2 + band):
                     i = P - j * s
-                    if not (0 < i < L - 1) or cls[i] != 1 or s * (i - other[k]) <= 2:
+                    if not (0 < i < L - 1) or s * (i - other[k]) <= 2:
                         break
                     a = w[i] - w[i - 1]
                     b = w[i + 1] - w[i]
@@ -552,7 +543,7 @@ def ft_substep(h, m, parity, rest, has_rest, marg, nm, t, coef, iopt, fopt, fto,
     K.reconstruct(mp, recon, eps, dm, cm)
     hh = hp[1:L + 1]
     mm = mp[1:L + 1]
-    P, d, other, cls = _layout(marg, nm, x0, dx, L)
+    P, d, other = _layout(marg, nm, x0, dx, L)
     for k in range(nm):
         s = int(marg[k, MF_SIGMA])
         if s * (P[k] - other[k]) < 3 and (other[k] != 0 and other[k] != L - 1):
@@ -574,14 +565,15 @@ def ft_substep(h, m, parity, rest, has_rest, marg, nm, t, coef, iopt, fopt, fto,
         if 0 <= j < nm and margins[j].sigma == -mg.sigma:
             ok = ok and margins[j].u != 0.0 and margins[j].u_s < 0.0
         band_ok[k] = ok
-    _margin_slopes(hh, mm, dh, dm, ch, cm, quadratic, margins, other, cls, nm, recon, fto, dx, eps,
+    _margin_slopes(hh, mm, dh, dm, ch, cm, quadratic, margins, other, nm, recon, fto, dx, eps,
                    band_ok)
     beta, hs, ms = K.predict(hp, mp, dh, dm, ch, cm, quadratic, rest, has_rest, parity, coef, iopt,
                              fopt, dt)
-    for i in range(L):
-        if cls[i] != 1:        # fluxes at margin cells come from the tracking update only
-            hs[i] = 0.0
-            ms[i] = 0.0
+    for k in range(nm):        # fluxes at margin cells come from the tracking update only
+        for i in (P[k], P[k] + int(marg[k, MF_SIGMA])):
+            if 0 <= i < L:
+                hs[i] = 0.0
+                ms[i] = 0.0
     first = 0 if parity == 0 else 1
     count = L - 1 if parity == 0 else L - 3
     content, m_content = K.new_contents(hh, mm, dh, dm, first, count)
@@ -643,13 +635,10 @@ def _finish(margins, nm, marg, hh, mm, dh, dm, beta, hs, ms, fh, h_new, m_new, r
             lam_cfl, x_min, W, held, retry, switching):
     """The tracking update of every margin after the corrector, the vacuum, the
     rest splits, the narrow-fan overwrite and the margin cells' momentum."""
-    h_new = h_new.copy()
-    m_new = m_new.copy()
+    # h_new, m_new and rest_new are the corrector's own arrays: changed in place.
     marg_new = marg.copy()
     nn = len(h_new)
-    rest_out = np.full(nn, np.nan)
-    if any_rest:
-        rest_out[:] = rest_new
+    rest_out = rest_new if any_rest else np.full(nn, np.nan)
     margin_new = np.empty(nm, np.int64)
     confirmed = True
     for k in range(nm):
@@ -694,21 +683,6 @@ def _finish(margins, nm, marg, hh, mm, dh, dm, beta, hs, ms, fh, h_new, m_new, r
             rest_out[r.inner_new] = rslope
     if retry and not confirmed:
         return OK, h_new, m_new, rest_out, any_rest, marg_new, 0.0, False
-    # Everything beyond the new margin cells is vacuum.
-    for k in range(nm):
-        s = margins[k].sigma
-        if s > 0:
-            stop = margin_new[k + 1] if k + 1 < nm else nn
-            for j in range(margin_new[k] + 1, stop):
-                h_new[j] = 0.0
-                m_new[j] = 0.0
-                rest_out[j] = np.nan
-        else:
-            start = margin_new[k - 1] + 1 if k > 0 else 0
-            for j in range(start, margin_new[k]):
-                h_new[j] = 0.0
-                m_new[j] = 0.0
-                rest_out[j] = np.nan
     # A narrow rarefaction: the exact dry-bed Riemann averages.
     t_new = t + dt
     parity_new = 1 - parity
@@ -727,7 +701,7 @@ def _finish(margins, nm, marg, hh, mm, dh, dm, beta, hs, ms, fh, h_new, m_new, r
         kind = marg_new[k, MF_KIND]
         if kind == KIND_EDGE:
             marg_new[k, MF_U] = s * fits[k, 3]
-        j = int(fits[k, 0]) - 1
+        j = int(fits[k, 0])
         in_fan = kind == KIND_FAN and math.isfinite(marg[k, MF_T0]) and \
             fan_width(t - marg[k, MF_T0], marg[k, MF_HE], marg[k, MF_BETA]) < W * dx
         if fto[FTI_MOMENTUM] != 0 or in_fan or not (0 <= j < nn and h_new[j] > 0.0):
@@ -743,27 +717,25 @@ def _finish(margins, nm, marg, hh, mm, dh, dm, beta, hs, ms, fh, h_new, m_new, r
                                         s * marg_new[k, MF_U], beta_m) / dx
         else:
             m_new[j] = s * h_new[j] * (fits[k, 3] + fits[k, 4] * (2.0 / 3.0) * fits[k, 2])
-    any_out = False
-    for j in range(nn):
-        if not math.isnan(rest_out[j]):
+    any_out = any_rest
+    for k in range(nm):
+        if margins[k].u == 0.0:      # a resting margin may have stored its split
             any_out = True
-            break
     return OK, h_new, m_new, rest_out, any_out, marg_new, 0.0, True
 
 
 @njit(cache=True)
 def _fits(h, m, parity, marg, nm, fto, dx, h_dry, x_min):
+    """Rows (i, xi, d, u, u_s, a, b, short) of the margins of a state: i the array
+    index of the margin cell, short 1 where its body spans fewer than three cells."""
     n = len(h)
     L = n + 2
     x0 = x_min - (0.5 + 0.5 * parity) * dx
-    hh = np.zeros(L)
-    mm = np.zeros(L)
-    hh[1:n + 1] = h
-    mm[1:n + 1] = m
-    P, d, other, cls = _layout(marg, nm, x0, dx, L)
+    P, d, other = _layout(marg, nm, x0, dx, L)
     out = np.empty((nm, 8))
     for k in range(nm):
-        mg = _fit(hh, mm, k, marg, P, d, other, x0, dx, fto[FTI_VCELLS], h_dry)
+        # On the unpadded arrays: padded index P is array index P - 1.
+        mg = _fit(h, m, k, marg, P - 1, d, other - 1, x0 + dx, dx, fto[FTI_VCELLS], h_dry)
         out[k, 0], out[k, 1], out[k, 2], out[k, 3] = mg.P, mg.xi, mg.d, mg.u
         out[k, 4], out[k, 5], out[k, 6] = mg.u_s, mg.a, mg.b
         short = mg.sigma * (P[k] - other[k]) < 3 and other[k] != 0 and other[k] != L - 1

@@ -264,6 +264,10 @@ class NocFt(Noc):
         return Observation(state.h.copy(), state.m.copy(), front, tail, state.inflow_left,
                            state.inflow_right, scalars={"u_front": state.u_front, "u_tail": state.u_tail})
 
+    def grid_state(self, state):
+        # The state is on the domain cells after every full step (as for noc).
+        return state.h, state.m
+
     def check(self, state, t):
         super().check(state, t)
         for row in state.margins:
@@ -291,8 +295,35 @@ class NocFt(Noc):
         if status == F.SHORT:
             return self._substeps(state, dt)
         new = NocFtState(h, m, 0, state.inflow_left + left, state.inflow_right + right,
-                         rest if any_rest else None, margins=marg, t=state.t + dt)
+                         rest if any_rest else None, margins=marg, t=state.t + dt,
+                         **self._outermost(marg))
+        if self._quiet_step(new, state.margins):
+            return new
         return self._summarise(self._topology(new, state.margins))
+
+    def _quiet_step(self, new, before):
+        """True when nothing can have changed the margins' topology in this step
+        (the usual case: a few comparisons instead of `_topology`)."""
+        F, p, dx = self._F, self.problem, self.dx
+        marg = new.margins
+        if len(marg) != len(before):
+            return False
+        x, s, u = marg[:, F.MF_X], marg[:, F.MF_SIGMA], marg[:, F.MF_U]
+        if x.min() < p.x_min + 2.0 * dx or x.max() > p.x_max - 2.0 * dx:
+            return False
+        for j in range(len(marg)):
+            if u[j] == 0.0 and s[j] * (x[j] - before[j, F.MF_X]) < 0.0:
+                return False                      # an edge sliding back (`_merge_empty_resting`)
+            if j + 1 < len(marg) and s[j] > 0 > s[j + 1] and x[j + 1] - x[j] < 2 * (_ROOM + 1) * dx:
+                return False                      # two bodies close
+        return not self._wall_candidate(marg)
+
+    def _wall_candidate(self, marg):
+        """A body touches a wall, so it may leave it (`_separations`)."""
+        F, p = self._F, self.problem
+        left = p.left == "wall" and (len(marg) == 0 or marg[0, F.MF_SIGMA] > 0)
+        right = p.right == "wall" and (len(marg) == 0 or marg[-1, F.MF_SIGMA] < 0)
+        return left or right
 
     def _captured_step(self, state, dt):
         """A step without any margin: `noc` with its cut-off vacuum."""
@@ -513,13 +544,15 @@ class NocFt(Noc):
         self._events.append((t, text))
         print(f"avaflow1d: warning: noc-ft: {text}", file=sys.stderr)
 
+    @staticmethod
+    def _outermost(marg):
+        """x_front, u_front, x_tail, u_tail of the outermost tracked front and tail (NaN if none)."""
+        # Fields MF_SIGMA, MF_X, MF_U = 0, 1, 2 (`ft_kernels`).
+        nan = math.nan
+        front = (float(marg[-1, 1]), float(marg[-1, 2])) if len(marg) and marg[-1, 0] > 0 else (nan, nan)
+        tail = (float(marg[0, 1]), float(marg[0, 2])) if len(marg) and marg[0, 0] < 0 else (nan, nan)
+        return dict(x_front=front[0], u_front=front[1], x_tail=tail[0], u_tail=tail[1])
+
     def _summarise(self, state):
-        """The outermost tracked front and tail of the state and their velocities."""
-        F = self._F
-        marg = state.margins
-        x_front = x_tail = u_front = u_tail = math.nan
-        if len(marg) and marg[-1, F.MF_SIGMA] > 0:
-            x_front, u_front = float(marg[-1, F.MF_X]), float(marg[-1, F.MF_U])
-        if len(marg) and marg[0, F.MF_SIGMA] < 0:
-            x_tail, u_tail = float(marg[0, F.MF_X]), float(marg[0, F.MF_U])
-        return replace(state, x_front=x_front, x_tail=x_tail, u_front=u_front, u_tail=u_tail)
+        """The state with its outermost tracked front and tail recorded."""
+        return replace(state, **self._outermost(state.margins))
