@@ -128,7 +128,10 @@ def slopes(w, kind, eps):
 @njit(cache=True, error_model="numpy")
 def _ghosts(w, out, parity, kind_left, kind_right, in_left, in_right, sign):
     n = len(w)
-    out[2:n + 2] = w
+    # A loop, not a slice assignment: that would compile numba's generic
+    # broadcasting code (seconds of the first run) for one copy.
+    for i in range(n):
+        out[i + 2] = w[i]
     for side in range(2):
         kind = kind_left if side == 0 else kind_right
         c0 = w[0] if side == 0 else w[n - 1]
@@ -248,7 +251,11 @@ def predict(hp, mp, dh, dm, ch, cm, quadratic, rest, has_rest, parity, coef, iop
     if switching:
         beta = _choose_beta(dh, dm, u, mc, b_act, b_pass, iopt[IOPT_REST_ACTIVE] != 0,
                             fopt[FOPT_ROUNDING])
-        dbeta = np.where(beta == b_act, dbeta, coef[CENTRE, DBETA_PASS])
+        # A loop rather than np.where, whose generic array code costs seconds to compile.
+        dbeta_act, dbeta_pass = dbeta, coef[CENTRE, DBETA_PASS]
+        dbeta = np.empty(L)
+        for i in range(L):
+            dbeta[i] = dbeta_act[i] if beta[i] == b_act[i] else dbeta_pass[i]
     hs = np.empty(L)
     ms = np.empty(L)
     if iopt[IOPT_JACOBIAN_FREE] != 0:
@@ -577,9 +584,13 @@ def step(h, m, rest, has_rest, coef0, coef1, iopt, fopt, dt):
     then the largest wave speed after the first half step.
     """
     half = 0.5 * dt
-    h1, m1, r1, any1, l1, g1 = substep(h, m, 0, rest, has_rest, coef0, iopt, fopt, half)
+    # The parities are passed as int64 values, not literals: numba compiles a
+    # call with a literal argument as its own specialisation, so literal 0 and 1
+    # would compile substep and everything it calls twice more.
+    even, odd = np.int64(0), np.int64(1)
+    h1, m1, r1, any1, l1, g1 = substep(h, m, even, rest, has_rest, coef0, iopt, fopt, half)
     speed = max_speed(h1, m1, coef1, iopt[IOPT_SWITCHING] != 0, fopt[FOPT_H_DRY])
     if half * speed / fopt[FOPT_DX] > fopt[FOPT_CFL_LIMIT]:
         return 1, h1, m1, r1, any1, l1, g1, speed
-    h2, m2, r2, any2, l2, g2 = substep(h1, m1, 1, r1, any1, coef1, iopt, fopt, half)
+    h2, m2, r2, any2, l2, g2 = substep(h1, m1, odd, r1, any1, coef1, iopt, fopt, half)
     return 0, h2, m2, r2, any2, l1 + l2, g1 + g2, speed
