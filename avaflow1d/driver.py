@@ -28,7 +28,9 @@ class RunRecord:
     steps, rejected : int
         Elementary steps taken, and steps retried with a smaller dt.
     wall_time : float
-        Seconds spent in the time loop.
+        Seconds spent in the time loop, less any spent compiling kernels.
+    compile_time : float
+        Seconds spent compiling kernels (the first run in an environment).
     last_good : bool
         True when the final entry is the last good state of a failed run rather
         than a requested output time.
@@ -41,10 +43,11 @@ class RunRecord:
     steps: int = 0
     rejected: int = 0
     wall_time: float = 0.0
+    compile_time: float = 0.0
     last_good: bool = False
 
 
-def integrate(backend, times, progress=None):
+def integrate(backend, times, progress=None, on_compile=None):
     """Advance `backend` through the output `times`, landing on each exactly.
 
     Parameters
@@ -54,6 +57,9 @@ def integrate(backend, times, progress=None):
         Increasing output times (>= 0).
     progress : callable, optional
         Called as ``progress(t, t_end)`` after every step.
+    on_compile : callable, optional
+        Called as ``on_compile(estimated_seconds)`` when the run starts compiling
+        kernels (`avaflow1d.compiling`).
 
     Returns
     -------
@@ -61,10 +67,20 @@ def integrate(backend, times, progress=None):
         On failure its status is ``"failed"`` and it holds every output reached
         plus the last good state.
     """
+    from .compiling import CompileClock
+
+    with CompileClock(on_compile) as clock:
+        record = _integrate(backend, times, progress, clock)
+    record.compile_time = clock.seconds
+    return record
+
+
+def _integrate(backend, times, progress, clock):
     record = RunRecord()
     state = backend.initial_state()
     t = 0.0
     start = _time.perf_counter()
+    compiled = clock.seconds
     t_end = times[-1]
     try:
         backend.check(state, t)
@@ -106,11 +122,12 @@ def integrate(backend, times, progress=None):
             record.times.append(t)
             record.observations.append(backend.observe(state))
             record.last_good = True
-    record.wall_time = _time.perf_counter() - start
+    record.wall_time = _time.perf_counter() - start - (clock.seconds - compiled)
     return record
 
 
-def run(scene, solver=None, *, overrides=(), progress=None, raise_on_failure=True, **options):
+def run(scene, solver=None, *, overrides=(), progress=None, on_compile=None, raise_on_failure=True,
+        **options):
     """Run a scene and return its CF-annotated Dataset.
 
     Parameters
@@ -125,6 +142,10 @@ def run(scene, solver=None, *, overrides=(), progress=None, raise_on_failure=Tru
         ``"section.key=value"`` items applied when `scene` is a path.
     progress : callable, optional
         ``progress(t, t_end)`` after every step.
+    on_compile : callable, optional
+        ``on_compile(estimated_seconds)`` when the run starts compiling kernels
+        (the first run in an environment); the time spent compiling is
+        ``attrs["run_compile_time_s"]``, not part of ``run_wall_time_s``.
     raise_on_failure : bool
         If True (default) a blown-up run raises `SimulationFailed`, whose
         `dataset` holds everything computed before the failure; if False the
@@ -152,7 +173,7 @@ def run(scene, solver=None, *, overrides=(), progress=None, raise_on_failure=Tru
     if backend_cls.name != scene.solver.name:
         scene_options = {k: v for k, v in scene_options.items() if k in backend_cls.option_names()}
     backend = backend_cls(Problem.from_scene(scene), **{**scene_options, **options})
-    record = integrate(backend, scene.output.times, progress)
+    record = integrate(backend, scene.output.times, progress, on_compile)
     ds = build_dataset(scene, backend, record)
     if record.status != "success" and raise_on_failure:
         raise SimulationFailed(record.message, time=record.times[-1], dataset=ds)

@@ -60,6 +60,7 @@ def _output_path(args, scene):
 
 
 def main(args):
+    from ..compiling import announce
     from ..driver import run
     from ..errors import SimulationFailed
     from ..output.io import write_netcdf
@@ -74,7 +75,7 @@ def main(args):
     progress = None if args.quiet else _Progress()
     status = 0
     try:
-        ds = run(scene, progress=progress)
+        ds = run(scene, progress=progress, on_compile=None if args.quiet else announce)
     except SimulationFailed as exc:
         ds = exc.dataset
         status = EXIT_FAILED_RUN
@@ -94,9 +95,11 @@ def main(args):
         print(f"avaflow1d: wrote what was computed up to t = {float(ds.time[-1]):.6g} to {out}", file=sys.stderr)
     elif not args.quiet:
         mass = ds["mass"].values
+        compiled = ds.attrs["run_compile_time_s"]
         drift = abs(mass[-1] - mass[0] - ds["mass_inflow_left"].values[-1] - ds["mass_inflow_right"].values[-1])
         print(f"{ds.attrs['solver_name']}: {ds.sizes['x']} cells, t = {float(ds.time[-1]):.6g}, "
-              f"{ds.attrs['run_steps']} steps, {ds.attrs['run_wall_time_s']:.2f} s; "
+              f"{ds.attrs['run_steps']} steps, {ds.attrs['run_wall_time_s']:.2f} s"
+              + (f" (and {compiled:.1f} s compiling)" if compiled else "") + "; "
               f"mass balance {drift / max(abs(mass[0]), 1e-300):.1e}; wrote {', '.join(written)}")
     return status
 

@@ -77,9 +77,8 @@ def build_dataset(scene, backend, record):
     -------
     xarray.Dataset
     """
-    from .lazydask import import_xarray
-
-    xr = import_xarray()
+    import pandas as pd
+    import xarray as xr
 
     problem = backend.problem
     physical = scene.physical
@@ -125,9 +124,13 @@ def build_dataset(scene, backend, record):
         data[name] = (("time",) + tuple(dims), values,
                       {"long_name": spec["long_name"], "units": units_for(spec["kind"], physical)})
 
+    # The dimension coordinates are handed over as the pandas indexes xarray
+    # makes of them: converting an array itself, xarray first asks pint whether
+    # it is a quantity, which imports pint (a tenth of a second of a
+    # dimensionless run, which needs no units).
     coords = {
-        "x": ("x", x, {**A("x"), "bounds": "x_bounds"}),
-        "time": ("time", times, A("time")),
+        "x": ("x", pd.Index(x, name="x"), {**A("x"), "bounds": "x_bounds"}),
+        "time": ("time", pd.Index(times, dtype=float, name="time"), A("time")),
     }
     ds = xr.Dataset(
         {k: (dims, np.asarray(v, dtype=float), attrs) for k, (dims, v, attrs) in data.items()},
@@ -193,6 +196,7 @@ def _global_attributes(scene, backend, record):
         "run_steps": int(record.steps),
         "run_rejected_steps": int(record.rejected),
         "run_wall_time_s": float(record.wall_time),
+        "run_compile_time_s": float(record.compile_time),
     }
     if record.last_good:
         attrs["run_last_good_time"] = float(record.times[-1])
