@@ -116,9 +116,7 @@ def shock_position(x, h, sharpness=0.3, window=3):
 
 def _open(run):
     """A run's Dataset, loaded, from a Dataset or a path; and a label for it."""
-    from .output.lazydask import import_xarray
-
-    xr = import_xarray()
+    import xarray as xr
     if isinstance(run, xr.Dataset):
         return run, run.attrs.get("title", "dataset")
     with xr.open_dataset(os.fspath(run), engine="netcdf4") as ds:
@@ -159,10 +157,9 @@ def exact_dataset(ds):
     ValueError
         If the scene has no exact solution.
     """
-    from .exact import SimilarityCap, exact_solution
-    from .output.lazydask import import_xarray
+    import xarray as xr
 
-    xr = import_xarray()
+    from .exact import SimilarityCap, exact_solution
 
     solution = exact_solution(_scene(ds))
     if solution is None:
@@ -240,11 +237,10 @@ def compare(a, b=None, tolerance=None, exact=False):
         If the runs share no output time, mix physical and dimensionless
         units, or the scene has no exact solution.
     """
+    import xarray as xr
+
     from ._version import __version__
     from .output.attrs import CONVENTIONS, DIFF_VARIABLES, REFERENCES, attributes
-    from .output.lazydask import import_xarray
-
-    xr = import_xarray()
 
     da, label_a = _open(a)
     if exact:

@@ -1,35 +1,42 @@
-"""Start-up work of a run: what is imported, and that the shortcuts change nothing.
+"""Start-up work of a run: what is imported, compiling, and the netCDF writer.
 
-No wall-clock asserts here (benchmarks/speed.py measures times); these tests
-check which modules a process loads and that the faster paths give the same
-files and answers as the ones they replace.
+No wall-clock asserts here (benchmarks/startup.py measures times); these tests
+check which modules a process loads, that compile time is told apart from run
+time, that each kernel compiles once, and that the writer writes the file
+``Dataset.to_netcdf`` writes.
 """
 
 import json
 import os
 import subprocess
 import sys
+import warnings
 
 import numpy as np
+import pandas as pd
 import pytest
 import xarray as xr
 
 import avaflow1d
-from avaflow1d.output.io import to_netcdf4, write_netcdf
+from avaflow1d.output.io import direct_writable, to_netcdf4, write_netcdf
 from avaflow1d.scene import load_scene_dict
-from conftest import CAP, CONFIGS, PHYSICAL, SHOCK, map_profile, scene_doc
+from conftest import CAP, CONFIGS, PHYSICAL, ROOT, SHOCK, map_profile, scene_doc
 
-#: Modules a plain `avaflow1d run` must not load.  (scipy itself is imported by
-#: pint, so only its heavy subpackages are listed; numba belongs to the solvers.)
-HEAVY = ("scipy.optimize", "scipy.interpolate", "dask.array", "distributed", "matplotlib",
-         "cf_xarray", "pint_xarray")
+#: Modules `avaflow1d run` of a dimensionless scene must not load.  (numba
+#: imports scipy.linalg; with dask installed xarray imports dask.array for any
+#: Dataset of in-memory arrays, so that one is not listed.)
+HEAVY_RUN = ("pint", "scipy.optimize", "scipy.interpolate", "distributed", "matplotlib",
+             "cf_xarray", "pint_xarray")
+#: Modules reading and comparing files must not load.
+HEAVY_READ = ("scipy.optimize", "scipy.interpolate", "distributed", "matplotlib", "cf_xarray",
+              "pint_xarray", "numba")
 
 
-def _loaded(code, heavy=HEAVY):
+def _loaded(code, heavy):
     """Which of `heavy` a fresh interpreter has loaded after running `code`."""
     probe = code + f"\nimport sys, json\nprint(json.dumps([m for m in {list(heavy)!r} if m in sys.modules]))\n"
     out = subprocess.run([sys.executable, "-c", probe], check=True, capture_output=True, text=True,
-                         cwd=os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+                         cwd=ROOT)
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
@@ -37,7 +44,7 @@ def test_run_command_loads_nothing_heavy(tmp_path):
     out = tmp_path / "cap.nc"
     code = ("from avaflow1d.cli import main\n"
             f"assert main(['run', {str(CONFIGS / 'parabolic_cap.toml')!r}, '-q', '-o', {str(out)!r}]) == 0")
-    assert _loaded(code) == []
+    assert _loaded(code, HEAVY_RUN) == []
     assert out.exists()
 
 
@@ -48,7 +55,7 @@ def test_reading_and_comparing_load_nothing_heavy(tmp_path):
             "from avaflow1d.comparison import compare\n"
             f"ds = read_dataset({path!r})\n"
             "compare(ds, ds)\n")
-    assert _loaded(code) == []
+    assert _loaded(code, HEAVY_READ) == []
 
 
 def test_help_loads_no_numerics():
@@ -58,22 +65,279 @@ def test_help_loads_no_numerics():
                    ("numpy", "xarray", "pint", "netCDF4")) == []
 
 
+def test_no_private_xarray_or_numba_internals():
+    hits = []
+    for folder, _, files in os.walk(ROOT / "avaflow1d"):
+        for name in files:
+            if name.endswith(".py"):
+                text = open(os.path.join(folder, name), encoding="utf-8").read()
+                for bad in ("xarray.backends", "_cached_duck_array_modules", "DuckArrayModule",
+                            "fastpath"):
+                    if bad in text:
+                        hits.append((name, bad))
+    assert hits == []
+
+
+# -- compiling -------------------------------------------------------------------------
+
+def _fresh_kernel():
+    """A numba function no process has compiled yet (not cached), and its argument."""
+    from numba import njit
+
+    @njit
+    def twice(a):
+        return 2.0 * a
+
+    return twice, np.ones(3)
+
+
+def test_compile_clock_times_compiles_and_announces_once():
+    from avaflow1d.compiling import ESTIMATE_S, CompileClock
+
+    f, a = _fresh_kernel()
+    g, b = _fresh_kernel()
+    heard = []
+    with CompileClock(heard.append) as clock:
+        f(a)
+        f(a)          # compiled already
+        g(b)
+    assert heard == [ESTIMATE_S]
+    assert clock.compiles == 2 and clock.seconds > 0.0
+    with CompileClock(heard.append) as again:
+        f(a)
+    assert again.compiles == 0 and again.seconds == 0.0 and heard == [ESTIMATE_S]
+
+
+def test_compile_clock_ignores_other_threads():
+    import threading
+
+    from avaflow1d.compiling import CompileClock
+
+    f, a = _fresh_kernel()
+    with CompileClock() as clock:
+        t = threading.Thread(target=f, args=(a,))
+        t.start()
+        t.join()
+    assert clock.compiles == 0
+
+
+class _Toy:
+    """A backend whose first step compiles (on a fake clock: 5 s) and whose steps take 1 s."""
+
+    name = "toy"
+
+    def __init__(self, now):
+        self.now = now
+        self.compiled = False
+
+    def initial_state(self):
+        return 0.0
+
+    def max_step(self, state):
+        return 0.25
+
+    def steps_per_call(self):
+        return 1
+
+    def step(self, state, dt):
+        from numba.core import event
+
+        if not self.compiled:
+            self.compiled = True
+            with event.trigger_event("numba:compile", data={"dispatcher": None, "args": (),
+                                                            "return_type": None}):
+                self.now[0] += 5.0
+        self.now[0] += 1.0
+        return state + dt
+
+    def check(self, state, t):
+        pass
+
+    def observe(self, state):
+        return state
+
+
+def test_compile_time_is_not_run_time(monkeypatch):
+    import numba  # noqa: F401 - the clock listens once numba is loaded
+
+    from avaflow1d import compiling, driver
+
+    now = [100.0]
+    monkeypatch.setattr(driver._time, "perf_counter", lambda: now[0])
+    monkeypatch.setattr(compiling.time, "perf_counter", lambda: now[0])
+    heard = []
+    record = driver.integrate(_Toy(now), [0.0, 1.0], on_compile=heard.append)
+    assert record.steps == 4
+    assert record.compile_time == 5.0
+    assert record.wall_time == 4.0
+    assert heard == [compiling.ESTIMATE_S]
+
+
+def test_run_reports_compile_time(monkeypatch, tmp_path, capsys):
+    """The CLI says when a run compiles, and keeps the compile out of the run's time."""
+    from avaflow1d.cli import main
+    from avaflow1d.solvers.noc import Noc
+
+    original = Noc.initial_state
+    f, a = _fresh_kernel()
+
+    def compiling_start(self):
+        f(a)      # a kernel the cache does not hold: the run compiles
+        return original(self)
+
+    monkeypatch.setattr(Noc, "initial_state", compiling_start)
+    scene = CONFIGS / "parabolic_cap.toml"
+    assert main(["run", str(scene), "--set", "domain.cells=40", "-o", str(tmp_path / "a.nc")]) == 0
+    captured = capsys.readouterr()
+    assert "avaflow1d: compiling the numerical kernels (once per environment), about 10 s\n" in captured.err
+    assert "s compiling)" in captured.out   # the summary line
+    with xr.open_dataset(tmp_path / "a.nc") as ds:
+        assert ds.attrs["run_compile_time_s"] > 0.0
+        assert ds.attrs["run_wall_time_s"] >= 0.0
+    f, a = _fresh_kernel()
+    assert main(["run", str(scene), "--set", "domain.cells=40", "-q", "-o", str(tmp_path / "b.nc")]) == 0
+    assert capsys.readouterr().err == ""
+    monkeypatch.setattr(Noc, "initial_state", original)
+    assert main(["run", str(scene), "--set", "domain.cells=40", "-o", str(tmp_path / "c.nc")]) == 0
+    captured = capsys.readouterr()
+    assert "compiling" not in captured.err and "compiling" not in captured.out
+    with xr.open_dataset(tmp_path / "c.nc") as ds:
+        assert ds.attrs["run_compile_time_s"] == 0.0
+
+
+_COMPILES = r"""
+import json, sys
+from numba.core import event
+import avaflow1d
+from avaflow1d.scene import load_scene
+
+seen = []
+
+class Listen(event.Listener):
+    def on_start(self, ev):
+        d = ev.data["dispatcher"]
+        seen.append([d.py_func.__module__, d.py_func.__qualname__, [str(t) for t in ev.data["args"]]])
+    def on_end(self, ev):
+        pass
+
+with event.install_listener("numba:compile", Listen()):
+    for solver in sys.argv[2:]:
+        avaflow1d.run(load_scene(sys.argv[1], ["domain.cells=40", "output.times=[0, 0.5]"]), solver)
+print(json.dumps([s for s in seen if s[0].startswith("avaflow1d")]))
+"""
+
+
+@pytest.mark.slow
+def test_each_kernel_compiles_once(tmp_path):
+    """From an empty cache, noc then noc-ft compile every kernel once, with no literal arguments."""
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path))
+    out = subprocess.run([sys.executable, "-c", _COMPILES, str(CONFIGS / "parabolic_cap.toml"), "noc",
+                          "noc-ft"], check=True, capture_output=True, text=True, env=env, cwd=ROOT)
+    compiled = json.loads(out.stdout.strip().splitlines()[-1])
+    names = [name for _, name, _ in compiled]
+    assert "step" in names and "substep" in names
+    assert sorted(names) == sorted(set(names)), names   # none twice
+    literal = [(name, args) for _, name, args in compiled if any("Literal" in a for a in args)]
+    assert literal == []
+
+
 # -- the netCDF writer ----------------------------------------------------------------
 
 def _cap(**changes):
     return avaflow1d.run(load_scene_dict(scene_doc(CAP, output__times=[0.0, 1.0], **changes)))
 
 
-DATASETS = {
+def _geometry():
+    """The cap with a CF point-geometry container (CF 7.5) on its track, time in minutes."""
+    ds = _cap()
+    n = ds.sizes["x"]
+    ds["track_geometry"] = ((), np.int32(0), {"geometry_type": "point", "node_coordinates": "x_node y_node"})
+    ds["x_node"] = ("node", np.asarray(ds["x"].values), {"axis": "X", "units": "1"})
+    ds["y_node"] = ("node", np.zeros(n), {"axis": "Y", "units": "1"})
+    ds["h"].attrs["geometry"] = "track_geometry"
+    ds["time"].attrs["units"] = "min Since 1970-01-01 00:00:00"
+    return ds
+
+
+def _mixed():
+    """Every kind the direct writer takes: bools, ints, strings, scalars, dtypes, compression."""
+    t = np.arange(4.0)
+    ds = xr.Dataset(
+        {"flag": (("t",), np.array([True, False, True, True])),
+         "count": (("t",), np.array([1.0, 2.0, np.nan, 4.0]), {"long_name": "count"}),
+         "f32": (("t", "x"), np.ones((4, 3))),
+         "packed": (("t", "x"), np.arange(12.0).reshape(4, 3)),
+         "label": (("x",), np.array(["a", "bb", "ccc"], dtype=object)),
+         "scalar": ((), 3.5, {"units": "m"}),
+         "ints": (("x",), np.array([1, 2, 3], dtype=np.int16))},
+        coords={"t": ("t", t, {"units": "s"}), "x": ("x", [0.5, 1.5, 2.5]),
+                "x_b": (("x", "nv"), np.zeros((3, 2)), {"units": "m", "long_name": "b"}),
+                "aux": ("t", t * 2), "lonely": ("nv", [0.0, 1.0])},
+        attrs={"names": ["a", "b"], "values": np.array([1.0, 2.0]), "one": ["only"], "n": np.int32(3),
+               "title": "Lawine über dem Hang"})
+    ds["x"].attrs = {"units": "m", "long_name": "b", "bounds": "x_b"}
+    ds["count"].encoding = {"dtype": "int16", "_FillValue": -1}
+    ds["f32"].encoding = {"dtype": "float32", "zlib": True, "complevel": 3, "chunksizes": (2, 3)}
+    ds["packed"].encoding = {"compression": "zlib", "shuffle": False, "contiguous": True}
+    ds["ints"].encoding = {"_FillValue": 7}
+    ds["aux"].encoding = {"coordinates": None}
+    ds.encoding["unlimited_dims"] = "t"
+    return ds
+
+
+def _read_back(make):
+    def read(tmp_path):
+        path = tmp_path / "source.nc"
+        make().to_netcdf(path, engine="netcdf4")
+        with xr.open_dataset(path) as ds:
+            return ds.load()
+    return read
+
+
+#: Datasets the writer writes with netCDF4 itself (to_netcdf writes the same file).
+DIRECT = {
     "dimensionless run": _cap,
     "physical run": lambda: avaflow1d.run(load_scene_dict(PHYSICAL)),
     "shock run": lambda: avaflow1d.run(load_scene_dict(scene_doc(SHOCK, output__times=[0.0, 1.0]))),
     "map profile with crs": lambda: avaflow1d.run(load_scene_dict(map_profile())),
+    "geometry container": _geometry,
     "diff": lambda: avaflow1d.compare(_cap(), _cap(domain__cells=60, solver__reconstruction="minmod")),
     "sweep": lambda: avaflow1d.sweep(load_scene_dict(scene_doc(CAP, output__times=[0.0, 0.5], domain__cells=40)),
                                      ["material.basal_friction=26deg,28deg"], workers=0, progress=False),
     "plain": lambda: xr.Dataset({"a": ("n", np.arange(3.0)), "s": ("n", np.array(["x", "yy", "z"]))},
                                 attrs={"title": "plain"}),
+    "mixed kinds and encodings": _mixed,
+    "mixed, read back": _read_back(_mixed),
+    "run, read back": _read_back(_cap),
+}
+
+
+def _packed():
+    ds = xr.Dataset({"a": ("n", [1.0, 2.0, np.nan])})
+    ds["a"].encoding = {"scale_factor": 0.5, "dtype": "int16", "_FillValue": -9}
+    return ds
+
+
+def _float_as_int():
+    ds = xr.Dataset({"a": ("n", [1.0, 2.0])})
+    ds["a"].encoding = {"dtype": "int16"}
+    return ds
+
+
+def _chunked():
+    pytest.importorskip("dask.array")
+    return xr.Dataset({"a": ("n", np.arange(6.0))}).chunk({"n": 2})
+
+
+#: Datasets the writer hands to to_netcdf (coders it does not repeat).
+THROUGH_XARRAY = {
+    "dates": lambda: xr.Dataset({"a": ("t", [1.0, 2.0])}, coords={"t": pd.date_range("2000-01-01", periods=2)}),
+    "durations": lambda: xr.Dataset({"a": ("t", np.array([1, 2], dtype="timedelta64[s]"))}),
+    "strings with a gap": lambda: xr.Dataset({"s": ("n", np.array(["a", None], dtype=object))}),
+    "bytes": lambda: xr.Dataset({"s": ("n", np.array([b"a", b"bc"]))}),
+    "packed": _packed,
+    "float as int without a fill value": _float_as_int,
+    "dask": _chunked,
 }
 
 
@@ -83,23 +347,28 @@ def _same_file(a, b):
 
     with netCDF4.Dataset(a) as fa, netCDF4.Dataset(b) as fb:
         assert fa.data_model == fb.data_model
+        assert list(fa.dimensions) == list(fb.dimensions)
         dims = {k: (len(d), d.isunlimited()) for k, d in fa.dimensions.items()}
         assert dims == {k: (len(d), d.isunlimited()) for k, d in fb.dimensions.items()}
         assert fa.ncattrs() == fb.ncattrs()
         for k in fa.ncattrs():
-            assert np.array_equal(np.asarray(fa.getncattr(k)), np.asarray(fb.getncattr(k))), k
+            x, y = fa.getncattr(k), fb.getncattr(k)
+            assert type(x) is type(y) and np.array_equal(np.asarray(x), np.asarray(y)), k
         assert list(fa.variables) == list(fb.variables)
         for k, va in fa.variables.items():
             vb = fb[k]
             assert (va.dimensions, va.dtype, va.ncattrs()) == (vb.dimensions, vb.dtype, vb.ncattrs()), k
             for att in va.ncattrs():
                 x, y = np.asarray(va.getncattr(att)), np.asarray(vb.getncattr(att))
+                assert x.dtype == y.dtype, (k, att)
                 assert np.array_equal(x, y, equal_nan=x.dtype.kind == "f"), (k, att)
             assert (va.chunking(), va.filters(), va.endian()) == (vb.chunking(), vb.filters(), vb.endian()), k
+            va.set_auto_maskandscale(False)
+            vb.set_auto_maskandscale(False)
             x, y = va[...], vb[...]
             equal_nan = np.asarray(x).dtype.kind == "f"
-            assert np.array_equal(np.ma.getdata(x), np.ma.getdata(y), equal_nan=equal_nan), k
-            assert np.array_equal(np.ma.getmaskarray(x), np.ma.getmaskarray(y)), k
+            assert np.asarray(x).dtype == np.asarray(y).dtype, k
+            assert np.array_equal(np.asarray(x), np.asarray(y), equal_nan=equal_nan), k
     with xr.open_dataset(a) as xa, xr.open_dataset(b) as xb:
         xr.testing.assert_identical(xa, xb)
         for k in xa.variables:
@@ -108,13 +377,36 @@ def _same_file(a, b):
             assert repr(ea) == repr(eb), k
 
 
-@pytest.mark.parametrize("kind", list(DATASETS), ids=str)
-def test_writer_matches_to_netcdf(kind, tmp_path):
-    ds = DATASETS[kind]()
-    ds.to_netcdf(tmp_path / "xarray.nc", engine="netcdf4", format="NETCDF4")
-    write_netcdf(ds, tmp_path / "ours.nc")
+def _both(ds, tmp_path):
+    """Write `ds` with to_netcdf and with write_netcdf; the warnings each gave."""
+    heard = []
+    for writer, name in ((lambda p: ds.to_netcdf(p, engine="netcdf4", format="NETCDF4"), "xarray.nc"),
+                         (lambda p: write_netcdf(ds, p), "ours.nc")):
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            writer(tmp_path / name)
+        heard.append(sorted(str(w.message) for w in caught))
+    return heard
+
+
+@pytest.mark.parametrize("kind", list(DIRECT), ids=str)
+def test_writer_writes_what_to_netcdf_writes(kind, tmp_path):
+    make = DIRECT[kind]
+    ds = make(tmp_path) if kind.endswith("read back") else make()
+    assert direct_writable(ds)
+    ours, theirs = _both(ds, tmp_path)
+    assert ours == theirs
     _same_file(tmp_path / "xarray.nc", tmp_path / "ours.nc")
-    assert sorted(os.listdir(tmp_path)) == ["ours.nc", "xarray.nc"]  # no temporary left
+    assert sorted(p.name for p in tmp_path.iterdir() if p.name != "source.nc") == ["ours.nc", "xarray.nc"]
+
+
+@pytest.mark.parametrize("kind", list(THROUGH_XARRAY), ids=str)
+def test_writer_leaves_other_coders_to_to_netcdf(kind, tmp_path):
+    ds = THROUGH_XARRAY[kind]()
+    assert not direct_writable(ds)
+    ours, theirs = _both(ds, tmp_path)
+    assert ours == theirs
+    _same_file(tmp_path / "xarray.nc", tmp_path / "ours.nc")
 
 
 def test_writer_keeps_fill_values_and_record_dimension(tmp_path):
@@ -125,24 +417,22 @@ def test_writer_keeps_fill_values_and_record_dimension(tmp_path):
         assert nc.dimensions["time"].isunlimited()
         assert "_FillValue" not in nc["x"].ncattrs() and "_FillValue" not in nc["time"].ncattrs()
         assert np.isnan(nc["h"].getncattr("_FillValue"))
+        assert nc["x"].chunking() == "contiguous" and nc["h"].chunking() != "contiguous"
 
 
 def test_writer_rejects_what_to_netcdf_rejects(tmp_path):
     bad = xr.Dataset({"a": ("n", [1.0])}, attrs={"nested": {"no": "dicts"}})
     with pytest.raises(TypeError, match="Invalid value for attr"):
+        bad.to_netcdf(tmp_path / "theirs.nc")
+    with pytest.raises(TypeError, match="Invalid value for attr"):
         write_netcdf(bad, tmp_path / "bad.nc")
-    assert os.listdir(tmp_path) == []
     unnamed = xr.Dataset({"": ("n", [1.0])})
     with pytest.raises(ValueError, match="Invalid name"):
         to_netcdf4(unnamed, tmp_path / "unnamed.nc")
-
-
-def test_writer_writes_dask_data(tmp_path):
-    pytest.importorskip("dask.array")
-    ds = xr.Dataset({"a": ("n", np.arange(6.0))}).chunk({"n": 2})
-    write_netcdf(ds, tmp_path / "lazy.nc")
-    with xr.open_dataset(tmp_path / "lazy.nc") as back:
-        np.testing.assert_array_equal(back["a"].values, np.arange(6.0))
+    slash = xr.Dataset({"a/b": ("n", [1.0])})
+    with pytest.raises(ValueError, match="slash"):
+        write_netcdf(slash, tmp_path / "slash.nc")
+    assert os.listdir(tmp_path) == []
 
 
 def test_overwrites_atomically(tmp_path):
@@ -152,44 +442,6 @@ def test_overwrites_atomically(tmp_path):
     with xr.open_dataset(path) as ds:
         assert ds["a"].values.tolist() == [2.0, 3.0]
     assert os.listdir(tmp_path) == ["out.nc"]
-
-
-# -- xarray without the dask.array import --------------------------------------------
-
-def test_deferred_dask_still_recognises_dask_arrays():
-    pytest.importorskip("dask.array")
-    code = """
-import sys
-from avaflow1d.output.lazydask import import_xarray
-xr = import_xarray()
-import numpy as np
-from xarray.namedarray.pycompat import array_type
-v = xr.Variable("x", np.arange(3.0))
-assert "dask.array" not in sys.modules
-assert array_type("dask") == ()
-masked = xr.Variable("x", np.ma.masked_array([1.0, 2.0], mask=[False, True]))
-assert np.isnan(masked.values[1])
-import dask.array as da
-assert array_type("dask") == (da.Array,)
-lazy = xr.DataArray(da.ones(4, chunks=2), dims="x")
-assert lazy.chunks == ((2, 2),) and isinstance(lazy.data, da.Array)
-assert float((lazy * 2).sum()) == 8.0
-assert "dask.array" in repr(lazy) or "chunksize" in repr(lazy)
-print("ok")
-"""
-    out = subprocess.run([sys.executable, "-c", code], check=True, capture_output=True, text=True)
-    assert out.stdout.strip() == "ok"
-
-
-def test_deferred_dask_steps_aside_when_dask_array_is_loaded():
-    pytest.importorskip("dask.array")
-    code = """
-import dask.array
-from avaflow1d.output.lazydask import defer_dask_array
-print(defer_dask_array())
-"""
-    out = subprocess.run([sys.executable, "-c", code], check=True, capture_output=True, text=True)
-    assert out.stdout.strip() == "False"
 
 
 # -- the rest -------------------------------------------------------------------------

@@ -13,10 +13,9 @@ def read_dataset(path):
     SceneError
         With the message ``cannot read PATH: ...``.
     """
-    from ..errors import SceneError
-    from ..output.lazydask import import_xarray
+    import xarray as xr
 
-    xr = import_xarray()
+    from ..errors import SceneError
 
     try:
         with xr.open_dataset(path, engine="netcdf4") as ds:
