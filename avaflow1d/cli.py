@@ -8,10 +8,11 @@ run that blows up writes what it computed and exits with 3.
 from __future__ import annotations
 
 import argparse
+import gc
 import importlib
 import sys
 
-__all__ = ["main", "EXIT_BAD_INPUT", "EXIT_FAILED_RUN"]
+__all__ = ["main", "program", "EXIT_BAD_INPUT", "EXIT_FAILED_RUN"]
 
 EXIT_BAD_INPUT = 2
 EXIT_FAILED_RUN = 3
@@ -61,5 +62,21 @@ def main(argv=None):
         return EXIT_BAD_INPUT
 
 
+def program():
+    """The ``avaflow1d`` program: `main` on ``sys.argv``; returns the exit status.
+
+    The process ends right after: a run's work is done and its files are written
+    and closed.  `gc.freeze` then takes the objects the process made out of the
+    reach of the collections the interpreter makes at exit, which would walk
+    every one of them (several hundred thousand with numba, xarray and pandas
+    loaded; 0.2 to 0.4 s) to free memory the operating system reclaims anyway.
+    Shutdown is otherwise the normal one: atexit handlers run, streams are
+    flushed and closed.
+    """
+    status = main()
+    gc.freeze()
+    return status
+
+
 if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())
+    sys.exit(program())

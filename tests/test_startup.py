@@ -65,6 +65,22 @@ def test_help_loads_no_numerics():
                    ("numpy", "xarray", "pint", "netCDF4")) == []
 
 
+def test_the_program_freezes_the_collector_at_its_end_only(capsys):
+    """`program` (the console script) freezes gc before exit; `main` (in-process use) does not."""
+    import gc
+
+    from avaflow1d.cli import main
+
+    frozen = gc.get_freeze_count()
+    assert main(["solvers"]) == 0
+    assert gc.get_freeze_count() == frozen
+    code = ("import gc, sys\nsys.argv = ['avaflow1d', 'solvers']\nfrom avaflow1d.cli import program\n"
+            "before = gc.get_freeze_count()\nstatus = program()\n"
+            "print(status, before, gc.get_freeze_count() > 0)\n")
+    out = subprocess.run([sys.executable, "-c", code], check=True, capture_output=True, text=True, cwd=ROOT)
+    assert out.stdout.splitlines()[-1] == "0 0 True"
+
+
 def test_no_private_xarray_or_numba_internals():
     hits = []
     for folder, _, files in os.walk(ROOT / "avaflow1d"):
