@@ -1,0 +1,239 @@
+"""Start-up of avaflow1d: whole processes, by phase, and the first run's compile.
+
+    python benchmarks/startup.py [--python PY] [--pairs N] [--cold] [--json FILE]
+
+1. Whole processes as alternating pairs (wall-clock medians; the order of the two
+   commands alternates, so a change in machine load hits both alike):
+   ``avaflow1d run configs/parabolic_cap.toml`` against the bare imports of its
+   stack, ``python -c "import numpy, xarray, netCDF4, pint"`` (target: within
+   0.6 s), and ``avaflow1d --help`` against ``python -c pass`` (within 0.2 s).
+2. The same run by phase, in fresh processes (medians): interpreter start, the
+   imports, numba's set-up on the first call of a cached kernel, scene, time
+   loop, Dataset, file, and the interpreter's exit, the latter with and without
+   the `gc.freeze` the program makes before it exits.
+3. ``--cold``: the README's main command (``... --plot``) with an empty kernel
+   cache (a fresh ``NUMBA_CACHE_DIR``), then warm; then a noc-ft run on top of
+   the noc cache, then warm.  Reports ``run_compile_time_s`` and the process
+   times, and their ratios to the warm runs.
+
+``--python`` selects the interpreter of another environment (say a venv made
+by the README's ``pip install .``); its ``avaflow1d`` script is used when it has
+one.  Run it from the repository root or anywhere: paths are absolute.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import resource
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(HERE)
+CAP = os.path.join(ROOT, "configs", "parabolic_cap.toml")
+BARE = "import numpy, xarray, netCDF4, pint"
+
+
+def command(python, module=False):
+    """The ``avaflow1d`` command of the environment of `python` (``python -m avaflow1d`` if `module`)."""
+    script = os.path.join(os.path.dirname(python), "avaflow1d")
+    return [script] if os.path.exists(script) and not module else [python, "-m", "avaflow1d"]
+
+
+def _cpu():
+    """User plus system CPU seconds of the waited-for children so far."""
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
+def timed(cmd, **kwargs):
+    """Run `cmd`; its wall-clock and CPU seconds, and the completed process."""
+    start, cpu = time.perf_counter(), _cpu()
+    out = subprocess.run(cmd, check=True, **kwargs)
+    return time.perf_counter() - start, _cpu() - cpu, out
+
+
+def paired(cmd_a, cmd_b, pairs=15, cwd=None, env=None):
+    """Medians of two commands run as alternating pairs: (wall a, wall b, CPU a, CPU b) in s.
+
+    Wall-clock time is what a user waits; the CPU time (user + system) of each
+    process is far less disturbed by other load on the machine.
+    """
+    a, b = [], []
+    for i in range(pairs):
+        order = ((cmd_a, a), (cmd_b, b)) if i % 2 == 0 else ((cmd_b, b), (cmd_a, a))
+        for cmd, store in order:
+            wall, cpu, _ = timed(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=cwd, env=env)
+            store.append((wall, cpu))
+    med = [statistics.median(col) for col in zip(*a)] + [statistics.median(col) for col in zip(*b)]
+    return med[0], med[2], med[1], med[3]
+
+
+# The phases of `avaflow1d run` in one process: what avaflow1d.cli.main does,
+# step by step.  Wall-clock stamps are time.time(), so that the parent can place
+# the interpreter's start and exit around them; CPU stamps time.process_time().
+_PHASES = r"""
+import time
+T, C = [time.time()], [time.process_time()]
+def stamp():
+    T.append(time.time())
+    C.append(time.process_time())
+import sys, os, gc
+import numpy, xarray, netCDF4
+stamp()
+import numba
+stamp()
+from avaflow1d.solvers import kernels
+stamp()
+# The first call of any cached kernel sets numba up (its typing and target
+# registries, a BLAS check that imports scipy.linalg) and loads its code.
+kernels.max_speed(numpy.zeros(1), numpy.zeros(1), numpy.zeros((3, kernels.FIELDS, 3)), False, 0.0)
+stamp()
+from avaflow1d.driver import integrate
+from avaflow1d.output.dataset import build_dataset
+from avaflow1d.output.io import write_netcdf
+from avaflow1d.scene import load_scene
+from avaflow1d.solvers import Problem, get_solver
+scene = load_scene(sys.argv[1])
+stamp()
+backend = get_solver(scene.solver.name)(Problem.from_scene(scene), **scene.solver.options)
+record = integrate(backend, scene.output.times)
+stamp()
+ds = build_dataset(scene, backend, record)
+stamp()
+write_netcdf(ds, sys.argv[2])
+stamp()
+if sys.argv[3] == "freeze":
+    gc.freeze()
+print(" ".join(repr(t) for t in T))
+print(" ".join(repr(c) for c in C), flush=True)
+"""
+
+PHASES = ("interpreter start", "import numpy, xarray, netCDF4", "import numba",
+          "import avaflow1d.solvers (and the kernels' dispatchers)", "first kernel call (numba set-up, cache load)",
+          "avaflow1d imports and scene", "backend and time loop", "Dataset", "write netCDF",
+          "interpreter exit")
+
+
+def phases(python, repeat=7, freeze=True, env=None):
+    """Medians of each phase of a cap run in fresh processes (see `PHASES`).
+
+    Returns
+    -------
+    wall, cpu : dict
+        Phase -> wall-clock seconds, and CPU seconds.
+    """
+    walls, cpus = [], []
+    with tempfile.TemporaryDirectory() as tmp:
+        for _ in range(repeat):
+            start, cpu0 = time.time(), _cpu()
+            out = subprocess.run([python, "-c", _PHASES, CAP, os.path.join(tmp, "cap.nc"),
+                                  "freeze" if freeze else "no"],
+                                 check=True, capture_output=True, text=True, env=env)
+            end, cpu = time.time(), _cpu() - cpu0
+            wall_stamps, cpu_stamps = ([float(v) for v in line.split()] for line in out.stdout.splitlines())
+            walls.append([wall_stamps[0] - start] + [b - a for a, b in zip(wall_stamps, wall_stamps[1:])]
+                         + [end - wall_stamps[-1]])
+            cpus.append([cpu_stamps[0]] + [b - a for a, b in zip(cpu_stamps, cpu_stamps[1:])]
+                        + [cpu - cpu_stamps[-1]])
+    return tuple(dict(zip(PHASES, (statistics.median(col) for col in zip(*rows)))) for rows in (walls, cpus))
+
+
+
+
+def _attrs(python, path, env):
+    code = ("import json, sys, netCDF4\n"
+            "with netCDF4.Dataset(sys.argv[1]) as nc:\n"
+            "    print(json.dumps({k: float(nc.getncattr(k)) for k in "
+            "('run_compile_time_s', 'run_wall_time_s')}))\n")
+    out = subprocess.run([python, "-c", code, path], check=True, capture_output=True, text=True, env=env)
+    return json.loads(out.stdout)
+
+
+def cold(python, exe):
+    """First runs with an empty kernel cache against warm ones (README command, then noc-ft)."""
+    rows = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        env = dict(os.environ, NUMBA_CACHE_DIR=os.path.join(tmp, "numba-cache"))
+        for label, extra in (("noc (README: run ... --plot)", ["--plot"]),
+                             ("noc-ft (after noc)", ["--solver", "noc-ft"])):
+            entry = {}
+            for state in ("cold", "warm"):
+                out = os.path.join(tmp, f"{state}.nc")
+                wall, cpu, done = timed(exe + ["run", CAP, "-o", out] + extra, capture_output=True,
+                                        text=True, cwd=tmp, env=env)
+                entry[state] = dict(process_s=wall, process_cpu_s=cpu,
+                                    said_compiling="compiling the numerical kernels" in done.stderr,
+                                    **_attrs(python, out, env))
+            rows[label] = entry
+    return rows
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--python", default=sys.executable, help="interpreter of the environment to measure")
+    p.add_argument("--module", action="store_true",
+                   help="run `python -m avaflow1d` rather than the environment's avaflow1d script")
+    p.add_argument("--pairs", type=int, default=15, help="alternating pairs per comparison [15]")
+    p.add_argument("--repeat", type=int, default=7, help="fresh processes per phase measurement [7]")
+    p.add_argument("--cold", action="store_true", help="also measure first runs with an empty kernel cache")
+    p.add_argument("--json", help="also write the figures to this file")
+    args = p.parse_args(argv)
+    python = os.path.abspath(args.python) if os.sep in args.python else shutil.which(args.python)
+    exe = command(python, args.module)
+    env_probe = subprocess.run([python, "-c", "import importlib.util as u; print(u.find_spec('dask') is not None)"],
+                               check=True, capture_output=True, text=True)
+    figures = {"python": python, "command": exe, "dask": env_probe.stdout.strip() == "True"}
+    print(f"environment: {python} (dask installed: {figures['dask']}); command: {' '.join(exe)}")
+
+    with tempfile.TemporaryDirectory() as tmp:
+        run = exe + ["run", CAP]
+        subprocess.run(run, check=True, capture_output=True, cwd=tmp)   # warm caches
+        t_run, t_bare, c_run, c_bare = paired(run, [python, "-c", BARE], args.pairs, cwd=tmp)
+        t_help, t_pass, c_help, c_pass = paired(exe + ["--help"], [python, "-c", "pass"], args.pairs, cwd=tmp)
+    figures["processes"] = dict(run=t_run, bare_imports=t_bare, help=t_help, python_pass=t_pass)
+    figures["processes_cpu"] = dict(run=c_run, bare_imports=c_bare, help=c_help, python_pass=c_pass)
+    print(f"1. whole processes, medians of {args.pairs} alternating pairs (wall clock; CPU time)")
+    print(f"   avaflow1d run parabolic_cap.toml {t_run:.3f} s, bare imports {t_bare:.3f} s: "
+          f"+{t_run - t_bare:.3f} s, ratio {t_run / t_bare:.2f} (target <= +0.6 s); "
+          f"CPU {c_run:.3f} s against {c_bare:.3f} s: +{c_run - c_bare:.3f} s")
+    print(f"   avaflow1d --help {t_help:.3f} s, python -c pass {t_pass:.3f} s: "
+          f"+{t_help - t_pass:.3f} s (target <= +0.2 s); CPU {c_help:.3f} s against {c_pass:.3f} s")
+
+    figures["phases"], figures["phases_cpu"] = phases(python, args.repeat, freeze=True)
+    unfrozen = phases(python, args.repeat, freeze=False)
+    figures["exit_without_freeze"] = unfrozen[0]["interpreter exit"]
+    figures["exit_without_freeze_cpu"] = unfrozen[1]["interpreter exit"]
+    print(f"2. the run by phase (medians of {args.repeat} fresh processes; wall clock, CPU time)")
+    for name, value in figures["phases"].items():
+        print(f"   {name:56s} {value:6.3f} s {figures['phases_cpu'][name]:6.3f} s")
+    print(f"   {'(interpreter exit without gc.freeze)':56s} {figures['exit_without_freeze']:6.3f} s "
+          f"{figures['exit_without_freeze_cpu']:6.3f} s")
+    print(f"   {'sum':56s} {sum(figures['phases'].values()):6.3f} s {sum(figures['phases_cpu'].values()):6.3f} s")
+
+    if args.cold:
+        figures["cold"] = cold(python, exe)
+        print("3. first runs, empty kernel cache, against warm runs")
+        for label, entry in figures["cold"].items():
+            c, w = entry["cold"], entry["warm"]
+            print(f"   {label}: compile {c['run_compile_time_s']:.2f} s, CPU time of the cold process "
+                  f"less the warm one {c['process_cpu_s'] - w['process_cpu_s']:.2f} s; "
+                  f"(said so: {c['said_compiling']}; warm: {w['run_compile_time_s']:.2f} s, said so: "
+                  f"{w['said_compiling']}); run_wall_time_s {c['run_wall_time_s']:.3f} s cold, "
+                  f"{w['run_wall_time_s']:.3f} s warm; process {c['process_s']:.2f} s cold, "
+                  f"{w['process_s']:.2f} s warm (ratio {c['process_s'] / w['process_s']:.1f}; compile "
+                  f"{c['run_compile_time_s'] / w['process_s']:.1f} x the warm process)")
+    if args.json:
+        with open(args.json, "w", encoding="utf-8") as fh:
+            json.dump(figures, fh, indent=1)
+    return figures
+
+
+if __name__ == "__main__":
+    main()
