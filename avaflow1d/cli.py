@@ -62,17 +62,29 @@ def main(argv=None):
         return EXIT_BAD_INPUT
 
 
+#: Garbage-collector thresholds of the program (the default is (700, 10, 10)).
+GC_THRESHOLDS = (50_000, 20, 10)
+
+
 def program():
     """The ``avaflow1d`` program: `main` on ``sys.argv``; returns the exit status.
 
-    The process ends right after: a run's work is done and its files are written
-    and closed.  `gc.freeze` then takes the objects the process made out of the
-    reach of the collections the interpreter makes at exit, which would walk
-    every one of them (several hundred thousand with numba, xarray and pandas
-    loaded; 0.2 to 0.4 s) to free memory the operating system reclaims anyway.
-    Shutdown is otherwise the normal one: atexit handlers run, streams are
-    flushed and closed.
+    Two settings of the garbage collector, for a process whose objects are
+    nearly all modules and registries that live as long as it does:
+
+    - It collects every 50 000 allocations rather than every 700: with the
+      default thresholds the imports of a run (numpy, xarray, pandas, numba and
+      its typing registries) have the collector walk the growing heap hundreds
+      of times, a tenth to a fifth of a second of a warm run.  Garbage is still
+      collected, just in larger batches.
+    - The process ends right after `main`: a run's work is done and its files
+      are written and closed.  `gc.freeze` then takes the objects out of the
+      reach of the collections the interpreter makes at exit, which would walk
+      every one of them (0.2 to 0.4 s) to free memory the operating system
+      reclaims anyway.  Shutdown is otherwise the normal one: atexit handlers
+      run, streams are flushed and closed.
     """
+    gc.set_threshold(*GC_THRESHOLDS)
     status = main()
     gc.freeze()
     return status

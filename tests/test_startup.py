@@ -65,20 +65,21 @@ def test_help_loads_no_numerics():
                    ("numpy", "xarray", "pint", "netCDF4")) == []
 
 
-def test_the_program_freezes_the_collector_at_its_end_only(capsys):
-    """`program` (the console script) freezes gc before exit; `main` (in-process use) does not."""
+def test_the_program_sets_the_collector_up_and_main_does_not(capsys):
+    """`program` (the console script) raises gc's thresholds and freezes it before exit;
+    `main` (in-process use) leaves the collector alone."""
     import gc
 
     from avaflow1d.cli import main
 
-    frozen = gc.get_freeze_count()
+    frozen, thresholds = gc.get_freeze_count(), gc.get_threshold()
     assert main(["solvers"]) == 0
-    assert gc.get_freeze_count() == frozen
+    assert (gc.get_freeze_count(), gc.get_threshold()) == (frozen, thresholds)
     code = ("import gc, sys\nsys.argv = ['avaflow1d', 'solvers']\nfrom avaflow1d.cli import program\n"
             "before = gc.get_freeze_count()\nstatus = program()\n"
-            "print(status, before, gc.get_freeze_count() > 0)\n")
+            "print(status, before, gc.get_freeze_count() > 0, gc.get_threshold())\n")
     out = subprocess.run([sys.executable, "-c", code], check=True, capture_output=True, text=True, cwd=ROOT)
-    assert out.stdout.splitlines()[-1] == "0 0 True"
+    assert out.stdout.splitlines()[-1] == "0 0 True (50000, 20, 10)"
 
 
 def test_no_private_xarray_or_numba_internals():
