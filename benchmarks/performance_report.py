@@ -90,11 +90,16 @@ def main(argv=None):
     interior = figures["interior"]
     ratios = [t_py / t_c for _, t_py, t_c in interior]
     ft_overhead = figures["overhead"].get("noc-ft", (np.nan, np.nan))[0]
-    t_run, t_bare, t_help, t_pass = figures["processes"]
+    startup = figures["startup"]
+    wall, cpu = startup["processes"], startup["processes_cpu"]
+    t_run, t_bare, t_help, t_pass = wall["run"], wall["bare_imports"], wall["help"], wall["python_pass"]
+    c_run, c_bare = cpu["run"], cpu["bare_imports"]
+    cold = startup.get("cold", {})
+    cold_noc = cold.get("noc (README: run ... --plot)")
+    cold_ft = cold.get("noc-ft (after noc)")
     scaling = figures["scaling"]
     sizes, times, steps, slope, step_slope = scaling["shock"]
     c_sizes, c_times, c_steps, c_slope, c_step_slope = scaling["cap"]
-    startup = figures["startup"]
     rss = figures["rss"]
 
     md = [
@@ -153,9 +158,19 @@ def main(argv=None):
         "| fixed per-step overhead of noc-ft at N <= 400 at most 20 us | "
         + _met(f"{ft_overhead * 1e6:.0f} us", ft_overhead <= 20e-6) + " |",
         "| `avaflow1d run configs/parabolic_cap.toml` within 0.6 s of bare imports | "
-        + _met(f"{t_run:.3f} s against {t_bare:.3f} s: +{t_run - t_bare:.3f} s", t_run - t_bare <= 0.6) + " |",
+        + _met(f"{t_run:.3f} s against {t_bare:.3f} s: +{t_run - t_bare:.3f} s (CPU time "
+               f"{c_run:.3f} s against {c_bare:.3f} s: +{c_run - c_bare:.3f} s)", t_run - t_bare <= 0.6) + " |",
         "| `avaflow1d --help` within 0.2 s of `python -c pass` | "
         + _met(f"{t_help:.3f} s against {t_pass:.3f} s: +{t_help - t_pass:.3f} s", t_help - t_pass <= 0.2) + " |",
+        "| first run of the README command (empty kernel cache) compiles in at most 10 s, and says so | "
+        + (_met(f"{cold_noc['cold']['run_compile_time_s']:.1f} s ({cold_noc['cold']['compile_cpu_s']:.1f} s "
+                f"of CPU), {cold_noc['cold']['run_compile_time_s'] / cold_noc['warm']['process_s']:.1f} "
+                f"times a warm run's whole process", cold_noc["cold"]["run_compile_time_s"] <= 10
+                and cold_noc["cold"]["said_compiling"])
+           if cold_noc else "not measured (--quick)") + " |",
+        "| a noc-ft run after it compiles in at most 10 s more | "
+        + (_met(f"{cold_ft['cold']['run_compile_time_s']:.1f} s", cold_ft["cold"]["run_compile_time_s"] <= 10)
+           if cold_ft else "not measured (--quick)") + " |",
         "| cost against N at fixed CFL: slope 2.0 +- 0.15 | "
         + _met(f"shock: {slope:.2f} over N = {sizes[0]}..{sizes[-1]} (steps {step_slope:.2f})",
                abs(slope - 2.0) <= 0.15)
@@ -174,20 +189,43 @@ def main(argv=None):
         "",
         "### Start-up",
         "",
-        "Wall time of each phase of `avaflow1d run configs/parabolic_cap.toml`, in",
-        "fresh processes (medians; `speed.startup_breakdown`):",
+        "Each phase of `avaflow1d run configs/parabolic_cap.toml` in fresh processes",
+        f"(`benchmarks/startup.py`, medians; load average {startup['load'][0]:.1f} on "
+        f"{os.cpu_count()} cores): wall-clock time, and CPU time, which other load",
+        "disturbs far less.",
         "",
-        "| phase | s |",
-        "|---|---|",
-        *[f"| {k} | {v:.3f} |" for k, v in startup.items()],
+        "| phase | wall s | CPU s | wall s, default collector | CPU s, default collector |",
+        "|---|---|---|---|---|",
+        *[f"| {k} | {v:.3f} | {startup['phases_cpu'][k]:.3f} | {startup['phases_default_gc'][k]:.3f} | "
+          f"{startup['phases_default_gc_cpu'][k]:.3f} |" for k, v in startup["phases"].items()],
+        f"| sum | {sum(startup['phases'].values()):.3f} | {sum(startup['phases_cpu'].values()):.3f} | "
+        f"{sum(startup['phases_default_gc'].values()):.3f} | {sum(startup['phases_default_gc_cpu'].values()):.3f} |",
         "",
-        "numba's own start-up (its import and the set-up on the first call of a",
-        "cached kernel: its typing and target registries, and a BLAS probe that",
-        "imports scipy.linalg) is by itself larger than the 0.6 s the target allows;",
-        "everything else a run adds to the bare imports (scene, 1194 steps, the",
-        "Dataset, the file) takes about a tenth of a second.  scipy.optimize, dask,",
-        "dask.distributed and matplotlib are not imported (`tests/test_startup.py`).",
+        "The program raises the garbage collector's thresholds (the imports of a run",
+        "would have it walk the growing heap hundreds of times) and freezes it before",
+        "the interpreter exits (whose collections would walk every object of the",
+        "process to free memory the system reclaims anyway); shutdown is otherwise the",
+        "normal one.  What a warm run adds to the bare imports is numba: its import,",
+        "and the set-up on the first call of a cached kernel (its typing and target",
+        "registries, and a BLAS check that imports scipy.linalg); the scene, the time",
+        "loop, the Dataset and the file take the rest.  A dimensionless run does not",
+        "import pint; scipy.optimize, dask.distributed and matplotlib are not imported",
+        "(`tests/test_startup.py`).  With dask installed, xarray imports dask.array to",
+        "build any Dataset of in-memory arrays (about a third of a second).",
         "",
+    ]
+    if cold:
+        md += [
+            "First runs with an empty kernel cache (a fresh `NUMBA_CACHE_DIR`) against warm ones:",
+            "",
+            "| run | compile s (`run_compile_time_s`) | compile CPU s | said so | warm process s | cold process s |",
+            "|---|---|---|---|---|---|",
+            *[f"| {label} | {e['cold']['run_compile_time_s']:.2f} | {e['cold']['compile_cpu_s']:.2f} | "
+              f"{'yes' if e['cold']['said_compiling'] else 'no'} | {e['warm']['process_s']:.2f} | "
+              f"{e['cold']['process_s']:.2f} |" for label, e in cold.items()],
+            "",
+        ]
+    md += [
         "### Cost against N",
         "",
         "CPU time of whole `noc` runs at fixed CFL (`speed.scaling`):",
@@ -209,8 +247,8 @@ def main(argv=None):
         "### The kernel",
         "",
         "The staggered step is one compiled source, `avaflow1d/solvers/kernels.py`",
-        "(numba, compiled code cached on disk beside the module; the first run on a",
-        "machine compiles it, about 30 s).  `noc` calls it once per step (both",
+        "(numba, compiled code cached on disk beside the module; the first run in an",
+        "environment compiles what it uses, once per function, and says so).  `noc` calls it once per step (both",
         "substeps and the CFL check between them); `noc-ft` calls its pieces through",
         "the hooks its margin update needs.  The C reference",
         "(`benchmarks/c_reference/nt_step.c`, built with `cc -O3 -march=native` at",

@@ -7,10 +7,10 @@
    cell update at N = 4096, 16384 and 65536.
 2. Fixed per-step overhead at N <= 400 (intercept of time per step against N) for
    every registered backend.
-3. Whole processes, timed as alternating pairs (medians):
+3. Start-up (``benchmarks/startup.py``): whole processes as alternating pairs,
    ``avaflow1d run configs/parabolic_cap.toml`` against a bare
-   ``python -c "import numpy, xarray, netCDF4, pint"``, and ``avaflow1d --help``
-   against ``python -c pass``.
+   ``python -c "import numpy, xarray, netCDF4, pint"`` and ``avaflow1d --help``
+   against ``python -c pass``; the run by phase; the first run's compile.
 4. Cost against N at fixed CFL (slope on log-log, expected 2) and peak RSS at
    N = 1e5 and 1e6 cells.
 
@@ -118,59 +118,6 @@ def step_overhead(solvers, sizes=(50, 100, 200, 400)):
     return out
 
 
-def paired(cmd_a, cmd_b, pairs=9, env=None):
-    """Medians of wall times of two commands run as alternating pairs."""
-    a, b = [], []
-    for i in range(pairs):
-        for cmd, store in ((cmd_a, a), (cmd_b, b)) if i % 2 == 0 else ((cmd_b, b), (cmd_a, a)):
-            start = time.perf_counter()
-            subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
-            store.append(time.perf_counter() - start)
-    return statistics.median(a), statistics.median(b)
-
-
-_STARTUP = r"""
-import sys, time
-t = [time.perf_counter()]
-import numpy, xarray, netCDF4, pint
-t.append(time.perf_counter())
-import numba
-t.append(time.perf_counter())
-from avaflow1d.solvers import kernels
-t.append(time.perf_counter())
-# The first call of any cached kernel sets numba up (typing and target
-# registries, its BLAS probe) and loads the machine code.
-kernels.max_speed(numpy.zeros(1), numpy.zeros(1), numpy.zeros((3, kernels.FIELDS, 3)), False, 0.0)
-t.append(time.perf_counter())
-import avaflow1d
-from avaflow1d.output.io import write_netcdf
-from avaflow1d.scene import load_scene
-scene = load_scene(sys.argv[1])
-t.append(time.perf_counter())
-ds = avaflow1d.run(scene)
-t.append(time.perf_counter())
-write_netcdf(ds, sys.argv[2])
-t.append(time.perf_counter())
-print(" ".join(repr(b - a) for a, b in zip(t, t[1:])))
-"""
-
-#: Phases of `_STARTUP`.
-STARTUP_PHASES = ("bare imports", "import numba", "import avaflow1d.solvers and its kernels",
-                  "first kernel call (numba set-up, cache load)",
-                  "avaflow1d imports and scene", "run (backend, time loop, Dataset)", "write netCDF")
-
-
-def startup_breakdown(repeat=5):
-    """Median wall time of each start-up phase of a cap run, in a fresh process each time."""
-    samples = []
-    with tempfile.TemporaryDirectory() as tmp:
-        for _ in range(repeat):
-            out = subprocess.run([sys.executable, "-c", _STARTUP, os.path.join(ROOT, "configs", "parabolic_cap.toml"),
-                                  os.path.join(tmp, "cap.nc")], check=True, capture_output=True, text=True)
-            samples.append([float(v) for v in out.stdout.split()])
-    return dict(zip(STARTUP_PHASES, np.median(np.asarray(samples), axis=0)))
-
-
 #: Problems of the cost-against-N measurement: scene, its end time, resolutions.
 SCALING = {
     "shock": ("shock.toml", 6.0, (4000, 8000, 16000, 32000)),
@@ -228,8 +175,8 @@ def suite(quick=False, say=print):
     -------
     dict
         ``interior``: rows (N, s per cell update of noc, of C); ``overhead``:
-        solver -> (s per step, s per cell per step); ``processes``: (run, bare
-        imports, --help, python -c pass) medians in s; ``scaling``: problem ->
+        solver -> (s per step, s per cell per step); ``startup``: the figures
+        of `startup.measure`; ``scaling``: problem ->
         (sizes, CPU times, steps, slope of time, slope of steps); ``rss``: rows
         (cells, MiB).
     """
@@ -250,24 +197,14 @@ def suite(quick=False, say=print):
         out["overhead"][solver] = (a, b)
         say(f"   {solver:10s}: {a * 1e6:8.1f} us per step + {b * 1e9:6.1f} ns per cell"
             + ("  (target for noc-ft: <= 20 us)" if solver == "noc-ft" else ""))
-    exe = [sys.executable, "-m", "avaflow1d"]
-    with tempfile.TemporaryDirectory() as tmp:
-        path = os.path.join(tmp, "cap.nc")
-        run = exe + ["run", os.path.join(ROOT, "configs", "parabolic_cap.toml"), "-q", "-o", path]
-        subprocess.run(run, check=True, stdout=subprocess.DEVNULL)  # warm caches
-        bare = [sys.executable, "-c", "import numpy, xarray, netCDF4, pint"]
-        pairs = 3 if quick else 15
-        t_run, t_bare = paired(run, bare, pairs)
-        say("3. whole processes (wall-clock medians of alternating pairs)")
-        say(f"   avaflow1d run parabolic_cap.toml {t_run:6.3f} s, bare imports {t_bare:6.3f} s, "
-            f"difference {t_run - t_bare:6.3f} s (target <= 0.6 s)")
-        t_help, t_pass = paired(exe + ["--help"], [sys.executable, "-c", "pass"], pairs)
-        say(f"   avaflow1d --help {t_help:6.3f} s, python -c pass {t_pass:6.3f} s, "
-            f"difference {t_help - t_pass:6.3f} s (target <= 0.2 s)")
-        out["processes"] = (t_run, t_bare, t_help, t_pass)
-    out["startup"] = startup_breakdown(3 if quick else 7)
-    say("   start-up of a cap run by phase (medians, fresh processes): "
-        + "; ".join(f"{k} {v:.3f} s" for k, v in out["startup"].items()))
+    # Start-up is benchmarks/startup.py's (whole processes, by phase, cold runs).
+    if HERE not in sys.path:
+        sys.path.insert(0, HERE)
+    import startup
+
+    say("3. start-up (benchmarks/startup.py)")
+    out["startup"] = startup.measure(pairs=3 if quick else 15, repeat=3 if quick else 7, cold_runs=not quick,
+                                     say=lambda line: say("   " + line))
     say("4. cost against N at fixed CFL (noc, CPU time of the whole run)")
     out["scaling"] = {}
     for problem in SCALING:

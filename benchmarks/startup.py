@@ -9,8 +9,8 @@
    0.6 s), and ``avaflow1d --help`` against ``python -c pass`` (within 0.2 s).
 2. The same run by phase, in fresh processes (medians): interpreter start, the
    imports, numba's set-up on the first call of a cached kernel, scene, time
-   loop, Dataset, file, and the interpreter's exit, the latter with and without
-   the `gc.freeze` the program makes before it exits.
+   loop, Dataset, file, and the interpreter's exit; with the garbage collector
+   set up as the program sets it up, and with Python's default.
 3. ``--cold``: the README's main command (``... --plot``) with an empty kernel
    cache (a fresh ``NUMBA_CACHE_DIR``), then warm; then a noc-ft run on top of
    the noc cache, then warm.  Reports ``run_compile_time_s`` and the process
@@ -85,6 +85,10 @@ def stamp():
     T.append(time.time())
     C.append(time.process_time())
 import sys, os, gc
+program = sys.argv[3] == "program"
+if program:   # the collector as the avaflow1d program sets it up (if this version does)
+    from avaflow1d import cli
+    gc.set_threshold(*getattr(cli, "GC_THRESHOLDS", gc.get_threshold()))
 import numpy, xarray, netCDF4
 stamp()
 import numba
@@ -109,7 +113,7 @@ ds = build_dataset(scene, backend, record)
 stamp()
 write_netcdf(ds, sys.argv[2])
 stamp()
-if sys.argv[3] == "freeze":
+if program and hasattr(cli, "program"):
     gc.freeze()
 print(" ".join(repr(t) for t in T))
 print(" ".join(repr(c) for c in C), flush=True)
@@ -121,8 +125,11 @@ PHASES = ("interpreter start", "import numpy, xarray, netCDF4", "import numba",
           "interpreter exit")
 
 
-def phases(python, repeat=7, freeze=True, env=None):
+def phases(python, repeat=7, program=True, env=None):
     """Medians of each phase of a cap run in fresh processes (see `PHASES`).
+
+    With `program`, the garbage collector is set up as the ``avaflow1d`` program
+    sets it up (thresholds, `gc.freeze` before exit); else it is Python's default.
 
     Returns
     -------
@@ -134,7 +141,7 @@ def phases(python, repeat=7, freeze=True, env=None):
         for _ in range(repeat):
             start, cpu0 = time.time(), _cpu()
             out = subprocess.run([python, "-c", _PHASES, CAP, os.path.join(tmp, "cap.nc"),
-                                  "freeze" if freeze else "no"],
+                                  "program" if program else "default"],
                                  check=True, capture_output=True, text=True, env=env)
             end, cpu = time.time(), _cpu() - cpu0
             wall_stamps, cpu_stamps = ([float(v) for v in line.split()] for line in out.stdout.splitlines())
@@ -175,6 +182,72 @@ def cold(python, exe):
     return rows
 
 
+def measure(python=sys.executable, module=False, pairs=15, repeat=7, cold_runs=False, say=print):
+    """Every measurement of this script; lines go to `say`.
+
+    Returns
+    -------
+    dict
+        ``processes`` and ``processes_cpu``: medians (run, bare_imports, help,
+        python_pass) in s, wall clock and CPU; ``phases`` and ``phases_cpu``:
+        phase -> s; ``exit_without_freeze`` (and ``_cpu``); with `cold_runs`,
+        ``cold``: label -> {"cold": ..., "warm": ...} (see `cold`); ``load``:
+        the machine's load average before and after.
+    """
+    python = os.path.abspath(python) if os.sep in python else shutil.which(python)
+    exe = command(python, module)
+    probe = subprocess.run([python, "-c", "import importlib.util as u; print(u.find_spec('dask') is not None)"],
+                           check=True, capture_output=True, text=True)
+    figures = {"python": python, "command": exe, "dask": probe.stdout.strip() == "True",
+               "load": [os.getloadavg()[0]]}
+    say(f"environment: {python} (dask installed: {figures['dask']}); command: {' '.join(exe)}; "
+        f"load average {figures['load'][0]:.1f} on {os.cpu_count()} cores")
+
+    with tempfile.TemporaryDirectory() as tmp:
+        run = exe + ["run", CAP]
+        subprocess.run(run, check=True, capture_output=True, cwd=tmp)   # warm caches
+        t_run, t_bare, c_run, c_bare = paired(run, [python, "-c", BARE], pairs, cwd=tmp)
+        t_help, t_pass, c_help, c_pass = paired(exe + ["--help"], [python, "-c", "pass"], pairs, cwd=tmp)
+    figures["processes"] = dict(run=t_run, bare_imports=t_bare, help=t_help, python_pass=t_pass)
+    figures["processes_cpu"] = dict(run=c_run, bare_imports=c_bare, help=c_help, python_pass=c_pass)
+    say(f"1. whole processes, medians of {pairs} alternating pairs (wall clock; CPU time)")
+    say(f"   avaflow1d run parabolic_cap.toml {t_run:.3f} s, bare imports {t_bare:.3f} s: "
+        f"+{t_run - t_bare:.3f} s, ratio {t_run / t_bare:.2f} (target <= +0.6 s); "
+        f"CPU {c_run:.3f} s against {c_bare:.3f} s: +{c_run - c_bare:.3f} s")
+    say(f"   avaflow1d --help {t_help:.3f} s, python -c pass {t_pass:.3f} s: "
+        f"+{t_help - t_pass:.3f} s (target <= +0.2 s); CPU {c_help:.3f} s against {c_pass:.3f} s")
+
+    figures["phases"], figures["phases_cpu"] = phases(python, repeat, program=True)
+    unfrozen = phases(python, repeat, program=False)
+    figures["exit_without_freeze"] = unfrozen[0]["interpreter exit"]
+    figures["exit_without_freeze_cpu"] = unfrozen[1]["interpreter exit"]
+    say(f"2. the run by phase (medians of {repeat} fresh processes; wall clock, CPU time)")
+    for name, value in figures["phases"].items():
+        say(f"   {name:56s} {value:6.3f} s {figures['phases_cpu'][name]:6.3f} s")
+    say(f"   {'(interpreter exit, default collector, no gc.freeze)':56s} {figures['exit_without_freeze']:6.3f} s "
+        f"{figures['exit_without_freeze_cpu']:6.3f} s")
+    say(f"   {'(sum with the default collector)':56s} {sum(unfrozen[0].values()):6.3f} s "
+        f"{sum(unfrozen[1].values()):6.3f} s")
+    figures["phases_default_gc"], figures["phases_default_gc_cpu"] = unfrozen
+    say(f"   {'sum':56s} {sum(figures['phases'].values()):6.3f} s {sum(figures['phases_cpu'].values()):6.3f} s")
+
+    if cold_runs:
+        figures["cold"] = cold(python, exe)
+        say("3. first runs, empty kernel cache, against warm runs")
+        for label, entry in figures["cold"].items():
+            c, w = entry["cold"], entry["warm"]
+            c["compile_cpu_s"] = c["process_cpu_s"] - w["process_cpu_s"]
+            say(f"   {label}: run_compile_time_s {c['run_compile_time_s']:.2f} s (CPU time of the cold "
+                f"process less the warm one: {c['compile_cpu_s']:.2f} s), printed the compiling line: "
+                f"{c['said_compiling']}; warm: run_compile_time_s {w['run_compile_time_s']:.2f} s, printed: "
+                f"{w['said_compiling']}; run_wall_time_s {c['run_wall_time_s']:.3f} s cold, "
+                f"{w['run_wall_time_s']:.3f} s warm; process {c['process_s']:.2f} s cold against "
+                f"{w['process_s']:.2f} s warm (ratio {c['process_s'] / w['process_s']:.1f})")
+    figures["load"].append(os.getloadavg()[0])
+    say(f"load average {figures['load'][0]:.1f} before, {figures['load'][1]:.1f} after")
+    return figures
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--python", default=sys.executable, help="interpreter of the environment to measure")
@@ -185,50 +258,7 @@ def main(argv=None):
     p.add_argument("--cold", action="store_true", help="also measure first runs with an empty kernel cache")
     p.add_argument("--json", help="also write the figures to this file")
     args = p.parse_args(argv)
-    python = os.path.abspath(args.python) if os.sep in args.python else shutil.which(args.python)
-    exe = command(python, args.module)
-    env_probe = subprocess.run([python, "-c", "import importlib.util as u; print(u.find_spec('dask') is not None)"],
-                               check=True, capture_output=True, text=True)
-    figures = {"python": python, "command": exe, "dask": env_probe.stdout.strip() == "True"}
-    print(f"environment: {python} (dask installed: {figures['dask']}); command: {' '.join(exe)}")
-
-    with tempfile.TemporaryDirectory() as tmp:
-        run = exe + ["run", CAP]
-        subprocess.run(run, check=True, capture_output=True, cwd=tmp)   # warm caches
-        t_run, t_bare, c_run, c_bare = paired(run, [python, "-c", BARE], args.pairs, cwd=tmp)
-        t_help, t_pass, c_help, c_pass = paired(exe + ["--help"], [python, "-c", "pass"], args.pairs, cwd=tmp)
-    figures["processes"] = dict(run=t_run, bare_imports=t_bare, help=t_help, python_pass=t_pass)
-    figures["processes_cpu"] = dict(run=c_run, bare_imports=c_bare, help=c_help, python_pass=c_pass)
-    print(f"1. whole processes, medians of {args.pairs} alternating pairs (wall clock; CPU time)")
-    print(f"   avaflow1d run parabolic_cap.toml {t_run:.3f} s, bare imports {t_bare:.3f} s: "
-          f"+{t_run - t_bare:.3f} s, ratio {t_run / t_bare:.2f} (target <= +0.6 s); "
-          f"CPU {c_run:.3f} s against {c_bare:.3f} s: +{c_run - c_bare:.3f} s")
-    print(f"   avaflow1d --help {t_help:.3f} s, python -c pass {t_pass:.3f} s: "
-          f"+{t_help - t_pass:.3f} s (target <= +0.2 s); CPU {c_help:.3f} s against {c_pass:.3f} s")
-
-    figures["phases"], figures["phases_cpu"] = phases(python, args.repeat, freeze=True)
-    unfrozen = phases(python, args.repeat, freeze=False)
-    figures["exit_without_freeze"] = unfrozen[0]["interpreter exit"]
-    figures["exit_without_freeze_cpu"] = unfrozen[1]["interpreter exit"]
-    print(f"2. the run by phase (medians of {args.repeat} fresh processes; wall clock, CPU time)")
-    for name, value in figures["phases"].items():
-        print(f"   {name:56s} {value:6.3f} s {figures['phases_cpu'][name]:6.3f} s")
-    print(f"   {'(interpreter exit without gc.freeze)':56s} {figures['exit_without_freeze']:6.3f} s "
-          f"{figures['exit_without_freeze_cpu']:6.3f} s")
-    print(f"   {'sum':56s} {sum(figures['phases'].values()):6.3f} s {sum(figures['phases_cpu'].values()):6.3f} s")
-
-    if args.cold:
-        figures["cold"] = cold(python, exe)
-        print("3. first runs, empty kernel cache, against warm runs")
-        for label, entry in figures["cold"].items():
-            c, w = entry["cold"], entry["warm"]
-            print(f"   {label}: compile {c['run_compile_time_s']:.2f} s, CPU time of the cold process "
-                  f"less the warm one {c['process_cpu_s'] - w['process_cpu_s']:.2f} s; "
-                  f"(said so: {c['said_compiling']}; warm: {w['run_compile_time_s']:.2f} s, said so: "
-                  f"{w['said_compiling']}); run_wall_time_s {c['run_wall_time_s']:.3f} s cold, "
-                  f"{w['run_wall_time_s']:.3f} s warm; process {c['process_s']:.2f} s cold, "
-                  f"{w['process_s']:.2f} s warm (ratio {c['process_s'] / w['process_s']:.1f}; compile "
-                  f"{c['run_compile_time_s'] / w['process_s']:.1f} x the warm process)")
+    figures = measure(args.python, args.module, args.pairs, args.repeat, args.cold)
     if args.json:
         with open(args.json, "w", encoding="utf-8") as fh:
             json.dump(figures, fh, indent=1)
