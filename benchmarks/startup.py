@@ -157,8 +157,8 @@ def phases(python, repeat=7, program=True, env=None):
 def _attrs(python, path, env):
     code = ("import json, sys, netCDF4\n"
             "with netCDF4.Dataset(sys.argv[1]) as nc:\n"
-            "    print(json.dumps({k: float(nc.getncattr(k)) for k in "
-            "('run_compile_time_s', 'run_wall_time_s')}))\n")
+            "    print(json.dumps({k: float(nc.getncattr(k)) if k in nc.ncattrs() else float('nan') "
+            "for k in ('run_compile_time_s', 'run_wall_time_s')}))\n")
     out = subprocess.run([python, "-c", code, path], check=True, capture_output=True, text=True, env=env)
     return json.loads(out.stdout)
 

@@ -84,6 +84,9 @@ def test_provenance(cap_ds):
     assert ds.attrs["avaflow1d_version"] == avaflow1d.__version__
     assert "numpy" in ds.attrs["software_versions"] and "xarray" in ds.attrs["software_versions"]
     assert ds.attrs["run_status"] == "success"
+    # The kernels are cached by the time this runs: nothing compiled, and the
+    # loop's time is the run's own.
+    assert ds.attrs["run_compile_time_s"] == 0.0 and ds.attrs["run_wall_time_s"] > 0.0
 
 
 def test_netcdf_round_trip_is_identical(cap_ds, tmp_path):
