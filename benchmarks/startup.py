@@ -142,7 +142,7 @@ def phases(python, repeat=7, program=True, env=None):
             start, cpu0 = time.time(), _cpu()
             out = subprocess.run([python, "-c", _PHASES, CAP, os.path.join(tmp, "cap.nc"),
                                   "program" if program else "default"],
-                                 check=True, capture_output=True, text=True, env=env)
+                                 check=True, capture_output=True, text=True, env=env, cwd=tmp)
             end, cpu = time.time(), _cpu() - cpu0
             wall_stamps, cpu_stamps = ([float(v) for v in line.split()] for line in out.stdout.splitlines())
             walls.append([wall_stamps[0] - start] + [b - a for a, b in zip(wall_stamps, wall_stamps[1:])]
@@ -159,7 +159,8 @@ def _attrs(python, path, env):
             "with netCDF4.Dataset(sys.argv[1]) as nc:\n"
             "    print(json.dumps({k: float(nc.getncattr(k)) if k in nc.ncattrs() else float('nan') "
             "for k in ('run_compile_time_s', 'run_wall_time_s')}))\n")
-    out = subprocess.run([python, "-c", code, path], check=True, capture_output=True, text=True, env=env)
+    out = subprocess.run([python, "-c", code, path], check=True, capture_output=True, text=True, env=env,
+                         cwd=os.path.dirname(path))
     return json.loads(out.stdout)
 
 
@@ -196,12 +197,16 @@ def measure(python=sys.executable, module=False, pairs=15, repeat=7, cold_runs=F
     """
     python = os.path.abspath(python) if os.sep in python else shutil.which(python)
     exe = command(python, module)
-    probe = subprocess.run([python, "-c", "import importlib.util as u; print(u.find_spec('dask') is not None)"],
-                           check=True, capture_output=True, text=True)
-    figures = {"python": python, "command": exe, "dask": probe.stdout.strip() == "True",
+    # Every child runs in a scratch folder: python -c puts the current folder
+    # first on sys.path, and a source checkout there would shadow the install.
+    probe = subprocess.run([python, "-c", "import importlib.util as u, avaflow1d; "
+                            "print(u.find_spec('dask') is not None, avaflow1d.__file__)"],
+                           check=True, capture_output=True, text=True, cwd=tempfile.gettempdir())
+    has_dask, package = probe.stdout.split()
+    figures = {"python": python, "command": exe, "dask": has_dask == "True", "package": package,
                "load": [os.getloadavg()[0]]}
-    say(f"environment: {python} (dask installed: {figures['dask']}); command: {' '.join(exe)}; "
-        f"load average {figures['load'][0]:.1f} on {os.cpu_count()} cores")
+    say(f"environment: {python} (dask installed: {figures['dask']}; avaflow1d from {package}); "
+        f"command: {' '.join(exe)}; load average {figures['load'][0]:.1f} on {os.cpu_count()} cores")
 
     with tempfile.TemporaryDirectory() as tmp:
         run = exe + ["run", CAP]
