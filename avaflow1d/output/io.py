@@ -106,15 +106,10 @@ def direct_writable(ds):
 
 # -- checks ``to_netcdf`` makes before it opens the file -----------------------------
 
-_ATTR_TYPES = None
-
-
 def _validate(ds):
     import numpy as np
 
-    global _ATTR_TYPES
-    if _ATTR_TYPES is None:
-        _ATTR_TYPES = (str, Number, np.ndarray, np.number, list, tuple, bytes)
+    valid = (str, Number, np.ndarray, np.number, list, tuple, bytes)
     for name in ds.variables:
         if isinstance(name, str):
             if not name:
@@ -127,7 +122,7 @@ def _validate(ds):
                 raise TypeError(f"Invalid name for attr: {key!r} must be a string")
             if not key:
                 raise ValueError("Invalid name for attr '': the empty string")
-            if not isinstance(value, _ATTR_TYPES):
+            if not isinstance(value, valid):
                 raise TypeError(
                     f"Invalid value for attr {key!r}: {value!r}; a netCDF attribute is a number, "
                     "a string, bytes, an ndarray or a list or tuple of numbers or strings")
