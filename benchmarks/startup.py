@@ -207,6 +207,11 @@ def measure(python=sys.executable, module=False, pairs=15, repeat=7, cold_runs=F
                "load": [os.getloadavg()[0]]}
     say(f"environment: {python} (dask installed: {figures['dask']}; avaflow1d from {package}); "
         f"command: {' '.join(exe)}; load average {figures['load'][0]:.1f} on {os.cpu_count()} cores")
+    if exe[0] != python:
+        with open(exe[0], encoding="utf-8", errors="replace") as fh:
+            if "import main" in fh.read():
+                say("   note: this avaflow1d script calls avaflow1d.cli:main, not :program (an install "
+                    "older than pyproject.toml's entry point: reinstall to measure the program)")
 
     with tempfile.TemporaryDirectory() as tmp:
         run = exe + ["run", CAP]
