@@ -211,7 +211,9 @@ def main(argv=None):
         "loop, the Dataset and the file take the rest.  A dimensionless run does not",
         "import pint; scipy.optimize, dask.distributed and matplotlib are not imported",
         "(`tests/test_startup.py`).  With dask installed, xarray imports dask.array to",
-        "build any Dataset of in-memory arrays (about a third of a second).",
+        "build any Dataset of in-memory arrays: that is most of the Dataset phase then.",
+        "`python benchmarks/startup.py --python VENV/bin/python` measures another",
+        "environment (a README install without dask, say).",
         "",
     ]
     if cold:
@@ -248,8 +250,9 @@ def main(argv=None):
         "",
         "The staggered step is one compiled source, `avaflow1d/solvers/kernels.py`",
         "(numba, compiled code cached on disk beside the module; the first run in an",
-        "environment compiles what it uses, once per function, and says so).  `noc` calls it once per step (both",
-        "substeps and the CFL check between them); `noc-ft` calls its pieces through",
+        "environment compiles what it uses, each function once, and says so).  `noc`",
+        "calls it once per step (both substeps and the CFL check between them);",
+        "`noc-ft` calls its pieces through",
         "the hooks its margin update needs.  The C reference",
         "(`benchmarks/c_reference/nt_step.c`, built with `cc -O3 -march=native` at",
         "benchmark time, and checked against `noc` to 1e-12 by",
