@@ -8,10 +8,11 @@ run that blows up writes what it computed and exits with 3.
 from __future__ import annotations
 
 import argparse
+import gc
 import importlib
 import sys
 
-__all__ = ["main", "EXIT_BAD_INPUT", "EXIT_FAILED_RUN"]
+__all__ = ["main", "program", "EXIT_BAD_INPUT", "EXIT_FAILED_RUN"]
 
 EXIT_BAD_INPUT = 2
 EXIT_FAILED_RUN = 3
@@ -61,5 +62,33 @@ def main(argv=None):
         return EXIT_BAD_INPUT
 
 
+#: Garbage-collector thresholds of the program (the default is (700, 10, 10)).
+GC_THRESHOLDS = (50_000, 20, 10)
+
+
+def program():
+    """The ``avaflow1d`` program: `main` on ``sys.argv``; returns the exit status.
+
+    Two settings of the garbage collector, for a process whose objects are
+    nearly all modules and registries that live as long as it does:
+
+    - It collects every 50 000 allocations rather than every 700: with the
+      default thresholds the imports of a run (numpy, xarray, pandas, numba and
+      its typing registries) have the collector walk the growing heap hundreds
+      of times, a tenth to a fifth of a second of a warm run.  Garbage is still
+      collected, just in larger batches.
+    - The process ends right after `main`: a run's work is done and its files
+      are written and closed.  `gc.freeze` then takes the objects out of the
+      reach of the collections the interpreter makes at exit, which would walk
+      every one of them (0.2 to 0.4 s) to free memory the operating system
+      reclaims anyway.  Shutdown is otherwise the normal one: atexit handlers
+      run, streams are flushed and closed.
+    """
+    gc.set_threshold(*GC_THRESHOLDS)
+    status = main()
+    gc.freeze()
+    return status
+
+
 if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())
+    sys.exit(program())

@@ -28,7 +28,9 @@ class RunRecord:
     steps, rejected : int
         Elementary steps taken, and steps retried with a smaller dt.
     wall_time : float
-        Seconds spent in the time loop.
+        Seconds spent in the time loop, less any spent compiling kernels.
+    compile_time : float
+        Seconds spent compiling kernels (the first run in an environment).
     last_good : bool
         True when the final entry is the last good state of a failed run rather
         than a requested output time.
@@ -51,6 +53,7 @@ class RunRecord:
     steps: int = 0
     rejected: int = 0
     wall_time: float = 0.0
+    compile_time: float = 0.0
     last_good: bool = False
     budget: object = None
     stop_reason: str = "end"
@@ -70,7 +73,8 @@ class RunRecord:
         return attrs
 
 
-def integrate(backend, times, progress=None, *, budget=True, rest_span=None, on_step=None):
+def integrate(backend, times, progress=None, *, budget=True, rest_span=None, on_step=None,
+              on_compile=None):
     """Advance `backend` through the output `times`, landing on each exactly.
 
     Parameters
@@ -90,6 +94,9 @@ def integrate(backend, times, progress=None, *, budget=True, rest_span=None, on_
     on_step : callable, optional
         Called as ``on_step(state, t)`` with the initial state and after every
         accepted step (per-step accumulators, `avaflow1d.output.peaks.Peaks`).
+    on_compile : callable, optional
+        Called as ``on_compile(estimated_seconds)`` when the run starts compiling
+        kernels (`avaflow1d.compiling`).
 
     Returns
     -------
@@ -97,12 +104,22 @@ def integrate(backend, times, progress=None, *, budget=True, rest_span=None, on_
         On failure its status is ``"failed"`` and it holds every output reached
         plus the last good state.
     """
+    from .compiling import CompileClock
+
+    with CompileClock(on_compile) as clock:
+        record = _integrate(backend, times, progress, clock, budget, rest_span, on_step)
+    record.compile_time = clock.seconds
+    return record
+
+
+def _integrate(backend, times, progress, clock, budget, rest_span, on_step):
     from .budget import Budget
 
     record = RunRecord(rest_span=rest_span)
     state = backend.initial_state()
     t = 0.0
     start = _time.perf_counter()
+    compiled = clock.seconds
     t_end = times[-1]
     resting = rest_span is not None
     rest_since = None
@@ -184,11 +201,12 @@ def integrate(backend, times, progress=None, *, budget=True, rest_span=None, on_
             record.times.append(t)
             record.observations.append(backend.observe(state))
             record.last_good = True
-    record.wall_time = _time.perf_counter() - start
+    record.wall_time = _time.perf_counter() - start - (clock.seconds - compiled)
     return record
 
 
-def run(scene, solver=None, *, overrides=(), progress=None, raise_on_failure=True, **options):
+def run(scene, solver=None, *, overrides=(), progress=None, on_compile=None, raise_on_failure=True,
+        **options):
     """Run a scene and return its CF-annotated Dataset.
 
     Parameters
@@ -203,6 +221,10 @@ def run(scene, solver=None, *, overrides=(), progress=None, raise_on_failure=Tru
         ``"section.key=value"`` items applied when `scene` is a path.
     progress : callable, optional
         ``progress(t, t_end)`` after every step.
+    on_compile : callable, optional
+        ``on_compile(estimated_seconds)`` when the run starts compiling kernels
+        (the first run in an environment); the time spent compiling is
+        ``attrs["run_compile_time_s"]``, not part of ``run_wall_time_s``.
     raise_on_failure : bool
         If True (default) a blown-up run raises `SimulationFailed`, whose
         `dataset` holds everything computed before the failure; if False the
@@ -245,7 +267,7 @@ def run(scene, solver=None, *, overrides=(), progress=None, raise_on_failure=Tru
     backend = backend_cls(Problem.from_scene(scene), **options)
     peaks = Peaks(backend)
     record = integrate(backend, scene.output.times, progress, rest_span=scene.output.rest_span,
-                       on_step=peaks)
+                       on_step=peaks, on_compile=on_compile)
     ds = build_dataset(scene, backend, record, peaks=peaks)
     if record.status != "success" and raise_on_failure:
         raise SimulationFailed(record.message, time=record.times[-1], dataset=ds)

@@ -60,6 +60,7 @@ def _output_path(args, scene):
 
 
 def main(args):
+    from ..compiling import announce
     from ..driver import run
     from ..errors import SimulationFailed
     from ..output.io import write_netcdf
@@ -78,7 +79,7 @@ def main(args):
     progress = None if args.quiet else _Progress()
     status = 0
     try:
-        ds = run(scene, progress=progress)
+        ds = run(scene, progress=progress, on_compile=None if args.quiet else announce)
     except SimulationFailed as exc:
         ds = exc.dataset
         status = EXIT_FAILED_RUN
@@ -99,8 +100,10 @@ def main(args):
         from ..budget import boundary_summary
 
         unit = ds["mass"].attrs.get("units", "1")
+        compiled = ds.attrs.get("run_compile_time_s", 0.0)
         print(f"{ds.attrs['solver_name']}: {ds.sizes['x']} cells, t = {float(ds.time[-1]):.6g}, "
-              f"{ds.attrs['run_steps']} steps, {ds.attrs['run_wall_time_s']:.2f} s; "
+              f"{ds.attrs['run_steps']} steps, {ds.attrs['run_wall_time_s']:.2f} s"
+              + (f" (and {compiled:.1f} s compiling)" if compiled else "") + "; "
               f"{boundary_summary(ds.attrs, '' if unit == '1' else unit)}; wrote {', '.join(written)}")
         if ds.attrs.get("run_stop_reason") == "rest":
             print(f"avaflow1d: {ds.attrs['run_message']}")

@@ -166,6 +166,8 @@ def slopes(w, kind, eps):
 @njit(cache=True, error_model="numpy")
 def _ghosts(w, out, parity, kind_left, kind_right, in_left, in_right, sign):
     n = len(w)
+    # A loop, not a slice assignment: that would compile numba's generic
+    # broadcasting code (seconds of the first run) for one copy.
     for i in range(n):
         out[i + 2] = w[i]
     for side in range(2):
@@ -208,7 +210,8 @@ def pad(h, m, parity, iopt, fopt):
     _ghosts(m, mp, parity, kl, kr, fopt[FOPT_IN_LM], fopt[FOPT_IN_RM], -1.0)
     h_dry = fopt[FOPT_H_DRY]
     if kl == _FREE or kl == _OUTFLOW:
-        _open_ghosts(hp, mp, 2, 1, 0, -1.0, h_dry)
+        # Indices as int64 values, not literals (each literal would be a compilation).
+        _open_ghosts(hp, mp, np.int64(2), np.int64(1), np.int64(0), -1.0, h_dry)
     if kr == _FREE or kr == _OUTFLOW:
         _open_ghosts(hp, mp, n + 1, n + 2, n + 3, 1.0, h_dry)
     return hp, mp
@@ -361,7 +364,7 @@ def predict(hp, mp, dh, dm, ch, cm, quadratic, rest, has_rest, parity, coef, iop
     # A wall's ghosts mirror the slopes their cells ended up with, so the cell
     # formed across the wall is symmetric and nothing crosses it.
     if iopt[IOPT_LEFT] == _WALL:
-        _mirror_slopes(dh, dm, ch, cm, 0, 1 + parity, 1 if parity == 1 else -1)
+        _mirror_slopes(dh, dm, ch, cm, np.int64(0), 1 + parity, 1 if parity == 1 else -1)
     if iopt[IOPT_RIGHT] == _WALL:
         _mirror_slopes(dh, dm, ch, cm, n + 1, n - parity, n if parity == 1 else -1)
     # Point values at the centres: the cell averages unless R_j is quadratic.
@@ -817,7 +820,10 @@ def step(h, m, rest, has_rest, coef0, coef1, iopt, fopt, dt):
     then the largest wave speed after the first half step.
     """
     half = 0.5 * dt
-    even, odd = 0, 1
+    # The parities are passed as int64 values, not literals: numba compiles a
+    # call with a literal argument as its own specialisation, so literal 0 and 1
+    # would compile substep and everything it calls twice more.
+    even, odd = np.int64(0), np.int64(1)
     h1, m1, r1, any1, l1, g1 = substep(h, m, even, rest, has_rest, coef0, iopt, fopt, half)
     speed = max_speed(h1, m1, coef1, iopt[IOPT_SWITCHING] != 0, fopt[FOPT_H_DRY])
     if half * speed / fopt[FOPT_DX] > fopt[FOPT_CFL_LIMIT]:
