@@ -4,6 +4,12 @@
 offers) over a ladder of resolutions on the problems with exact solutions and
 returns one table; `write_table` writes it as netCDF and CSV.  Timings are wall
 times of whole runs measured in one process, to be read as ratios.
+
+Equal degrees of freedom: at resolution N every backend computes with N cells.  For
+the Eulerian backends these are the N cells of the domain grid; a backend with its
+own ``cells`` option (the Lagrangian one: material cells, which cover only the
+release and move with it) runs with ``cells = N`` on the same N-cell output grid, so
+N is the number of cells it updates.  The ``resolution`` column says which.
 """
 
 from __future__ import annotations
@@ -14,7 +20,7 @@ import time
 
 import numpy as np
 
-__all__ = ["PROBLEMS", "work_precision", "write_table", "cases"]
+__all__ = ["PROBLEMS", "work_precision", "write_table", "cases", "resolution"]
 
 #: Benchmark problems: scene file (under configs/), solver options fixed for all
 #: backends, and the resolutions of the ladder.
@@ -44,6 +50,14 @@ def cases(solvers=None):
         else:
             out.append((name, ""))
     return out
+
+
+def resolution(solver):
+    """What N counts for a backend: ``"material cells"`` if it has its own ``cells`` option
+    (it then runs with ``cells = N``), else ``"grid cells"``."""
+    from .solvers import solvers as registry
+
+    return "material cells" if "cells" in registry.get(solver).option_names() else "grid cells"
 
 
 def _measure(problem, ds, scene):
@@ -91,7 +105,9 @@ def work_precision(problems=("cap", "shock"), solvers=None, quick=False, repeat=
     xarray.Dataset
         Dimension ``run``; variables problem, solver, reconstruction, cells, error
         (E (84) at the final time), error_m (relative L1 of m), margin_error,
-        shock_error, wall_time (s), steps, cell_updates_per_second, status.
+        shock_error, wall_time (s), steps, cell_updates_per_second, status, and
+        resolution (what ``cells`` counts: "grid cells" or "material cells", see the
+        module docstring).
     """
     from .driver import run
     from .errors import SimulationFailed
@@ -111,8 +127,11 @@ def work_precision(problems=("cap", "shock"), solvers=None, quick=False, repeat=
                                           "output.times=[0,0.1]"]))
                 except SimulationFailed:
                     pass
+            counts = resolution(solver)
             for cells in spec["quick"] if quick else spec["ladder"]:
                 overrides = list(spec["overrides"]) + [f"domain.cells={cells}", f"solver.name={solver}"]
+                if counts == "material cells":
+                    overrides.append(f"solver.cells={cells}")
                 scene = load_scene(path, overrides)
                 options = {"reconstruction": recon} if recon else {}
                 best, ds, status = np.inf, None, "success"
@@ -129,9 +148,9 @@ def work_precision(problems=("cap", "shock"), solvers=None, quick=False, repeat=
                                  error=err, error_m=err_m, margin_error=margin, shock_error=shock,
                                  wall_time=best, steps=steps,
                                  cell_updates_per_second=steps * cells / ds.attrs["run_wall_time_s"],
-                                 status=status))
+                                 status=status, resolution=counts))
                 if progress:
-                    progress(f"{problem:6s} {solver:10s} {recon or '-':9s} {cells:5d} cells  "
+                    progress(f"{problem:6s} {solver:10s} {recon or '-':9s} {cells:5d} {counts:14s}  "
                              f"E = {err:.3e}  {best:7.3f} s")
     import xarray as xr
 
@@ -141,7 +160,12 @@ def work_precision(problems=("cap", "shock"), solvers=None, quick=False, repeat=
     table = xr.Dataset({k: ("run", np.asarray(v)) for k, v in columns.items()})
     return annotate_table(
         table, title="avaflow1d work-precision table",
-        comment="wall times of whole runs measured in one process; compare them as ratios",
+        variables={"cells": dict(kind="none", long_name="number of cells the backend updates (N; see resolution)"),
+                   "resolution": dict(kind=None, long_name="what cells counts: grid cells of the domain, "
+                                                           "or material cells (on the same N-cell grid)")},
+        comment="wall times of whole runs measured in one process; compare them as ratios; "
+                "at each N every backend updates N cells (column resolution: grid cells of the "
+                "domain, or material cells of a Lagrangian backend on the same N-cell grid)",
     )
 
 

@@ -62,7 +62,11 @@ def _pivot(table, problem):
             status = str(table.status.values[i])
             mark = "" if status == "success" else f" ({status})"
             out.append(f"{float(table.error.values[i]):.2e} ({float(table.wall_time.values[i]):.3f} s){mark}")
-        rows.append(f"| {solver} | {recon or '-'} | " + " | ".join(out) + " |")
+        # What N counts for this backend (grid cells, or its own material cells).
+        counts = {str(table.resolution.values[i]) for i in sel if str(table.solver.values[i]) == solver} \
+            if "resolution" in table else set()
+        label = f"{solver} (N {counts.pop()})" if counts and counts != {"grid cells"} else solver
+        rows.append(f"| {label} | {recon or '-'} | " + " | ".join(out) + " |")
     return "\n".join(rows)
 
 
@@ -131,9 +135,14 @@ def main(argv=None):
         "schemes do not reach at any resolution of the ladder (their captured margins",
         "are first order), at a higher cost per step.  The shock has no vacuum margins:",
         "noc-ft runs it as plain noc, and all reconstructions are within a factor of",
-        "two of each other.  The Lagrangian backend has no shock capturing: it runs the",
-        "shock but puts it in the wrong place (E about 0.23 at every resolution;",
-        "docs/lagrangian.md explains why).  A status other than success marks a run",
+        "two of each other.  At each N every backend updates N cells: the Lagrangian",
+        "backend N material cells over the release (the same N-cell grid for the",
+        "output), the others the N cells of the grid.  Its gradients and margins are exact",
+        "for the cap's quadratic h and linear u, so there its error is that of the",
+        "leapfrog, O(dt^2) (docs/lagrangian.md).  Its compression viscosity puts the",
+        "shock near the exact one, but not on it (the velocity form does not conserve",
+        "momentum; docs/lagrangian.md), so its shock error stops falling.  A status",
+        "other than success marks a run",
         "that stopped: central3 with noc on the cap (the unlimited quadratic at the dry",
         "margins runs away and the step collapses at t = 0.05), and some limited slopes",
         "with noc-ft on the coarsest cap grid (the front overshoots the domain's end).",

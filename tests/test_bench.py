@@ -50,3 +50,31 @@ def test_c_reference_is_the_same_step(tmp_path):
     inner = slice(5, n - 6)
     np.testing.assert_allclose(out_h[:n - 1][inner], new.h[1:n][inner], rtol=1e-12, atol=1e-15)
     np.testing.assert_allclose(out_m[:n - 1][inner], new.m[1:n][inner], rtol=1e-12, atol=1e-15)
+
+
+def test_work_precision_compares_at_equal_degrees_of_freedom():
+    """Issue 14: the Lagrangian backend runs with N material cells at resolution N (before:
+    the cells the release covers on the N-cell grid, 18 at N = 100), and each row says
+    what N counts."""
+    import avaflow1d
+    from avaflow1d.bench import PROBLEMS, _configs_dir, resolution
+    from avaflow1d.scene import load_scene
+
+    assert resolution("lagrangian") == "material cells"
+    assert resolution("noc") == resolution("noc-ft") == "grid cells"
+    table = work_precision(("cap",), ["noc", "lagrangian"], quick=True)
+    rows = table.where(table.solver == "lagrangian", drop=True)
+    assert set(rows.resolution.values) == {"material cells"}
+    assert set(table.where(table.solver == "noc", drop=True).resolution.values) == {"grid cells"}
+    assert "resolution" in table.cells.attrs["long_name"] and table.resolution.attrs["long_name"]
+    # The row is the run with cells = N material cells on the N-cell grid.
+    n = int(rows.cells.values[0])
+    path = os.path.join(_configs_dir(), PROBLEMS["cap"]["config"])
+    scene = load_scene(path, list(PROBLEMS["cap"]["overrides"])
+                       + [f"domain.cells={n}", "solver.name=lagrangian", f"solver.cells={n}"])
+    ds = avaflow1d.run(scene)
+    assert ds.sizes["cell"] == n
+    hbar, _ = avaflow1d.exact_solution(scene).cell_averages(scene.domain.edges, 8.0)
+    err = float(np.abs(ds.h.values[-1] - hbar).sum() / hbar.sum())
+    assert float(rows.error.values[0]) == pytest.approx(err, rel=1e-12)
+    assert rows.error.values[1] < rows.error.values[0]
