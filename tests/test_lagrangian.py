@@ -16,7 +16,7 @@ from avaflow1d.solvers.lagrangian import (Ends, Lagrangian, LagrangianState, kic
 from conftest import CAP, CONFIGS, scene_doc
 
 TABLE_TIMES = [1.0, 2.0, 4.0, 6.0, 8.0]
-#: SPEC section 2.2, Table I, Lagrangian columns (scale 1e-4).
+#: The paper's Table I, Lagrangian columns (scale 1e-4; docs/lagrangian.md).
 PAPER = {
     16: [17.130, 17.764, 18.888, 19.474, 19.526],
     32: [2.937, 3.664, 4.413, 4.658, 4.830],
@@ -219,7 +219,7 @@ def test_k_gradient_term_vanishes_on_a_plane_without_switching():
     np.testing.assert_array_equal(on.node_x.values, off.node_x.values)
 
 
-# -- the travelling shock (SPEC 6.1): documented, not correct --------------------------
+# -- the travelling shock (configs/shock.toml): documented, approximate ------------------
 def shock_run(viscosity, cells=90, dt=1e-2, paper=True):
     """The travelling shock; by default with the published scheme (the documented table)."""
     scene = load_scene(CONFIGS / "shock.toml",
@@ -303,7 +303,7 @@ def test_default_scheme_damps_shocks_and_says_so(capsys):
     assert 0.0 < pos - (24.0 + 6.0 * V_SHOCK) < 0.1     # paper scheme: +1.6
     assert float(ds.compression.max()) > 0.5 and ds.compression.attrs["long_name"]
     err = capsys.readouterr().err
-    assert err.count("a shock formed") == 1 and "wrong speed" in err
+    assert err.count("a shock formed") == 1 and "approximate" in err
 
 
 # -- failures --------------------------------------------------------------------------

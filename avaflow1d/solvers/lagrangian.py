@@ -537,8 +537,8 @@ class Lagrangian(Backend):
 
     name = "lagrangian"
     description = "Lagrangian moving mesh: material cells of fixed volume, leapfrog velocities"
-    # The velocity form puts shocks in the wrong place and cells invert where they
-    # form (docs/lagrangian.md).
+    # Shocks are approximate (the velocity form does not conserve momentum), and two
+    # bodies that meet close the empty cells between them (docs/lagrangian.md).
     handles_shocks = False
     OPTIONS = (
         Key("cells", "int", None, "Number of material cells [default: the number of grid cells "
@@ -554,14 +554,14 @@ class Lagrangian(Backend):
             "Richtmyer) viscosity q = h (c du^2 + (c/4) sqrt(beta h) |du|) of shrinking cells; "
             "0: off (docs/lagrangian.md).", minimum=0.0),
         Key("paper_scheme", "bool", False, "The published scheme: two-point gradients (39), the "
-            "linear margin rule, K from the lagged strain rate and no escape-speed bound "
-            "(docs/lagrangian.md)."),
+            "linear margin rule, K from the lagged strain rate, no escape-speed bound and no "
+            "compression viscosity; the gridded output piecewise constant (docs/lagrangian.md)."),
     )
 
     OUTPUTS = {
         "compression": ("largest compression of a material cell since the previous output: "
-                        "max (u_j - u_{j+1}) / sqrt(beta h_j); above 0.5 a shock, which the velocity "
-                        "form moves at the wrong speed", "none"),
+                        "max (u_j - u_{j+1}) / sqrt(beta h_j); above 0.5 a shock, which this scheme "
+                        "only approximates", "none"),
     }
 
     def __init__(self, problem, **options):
@@ -592,7 +592,10 @@ class Lagrangian(Backend):
             raise SceneError("release", "holds no material (zero thickness everywhere)")
         # Each side: how the domain boundary acts ("wall", "open": material may leave,
         # nothing enters; "inflow": material enters) and the chain's end kind at t = 0.
-        touches = {"left": lo <= p.x_min, "right": hi >= p.x_max}
+        # The material goes on beyond an end where it reaches it at a finite depth (a
+        # cap whose edge lies on the boundary has a margin there, h = 0).
+        edge_h = np.asarray(p.initial.h(np.array([p.x_min, p.x_max])), dtype=float)
+        touches = {"left": lo <= p.x_min and edge_h[0] > 0.0, "right": hi >= p.x_max and edge_h[1] > 0.0}
         h_edge, m_edge = p.initial.cell_averages(p.edges)
         self.side, ends, self._inflow = {}, {}, {}
         for side in ("left", "right"):
@@ -839,7 +842,8 @@ class Lagrangian(Backend):
             self._warned = True
             x = 0.5 * (b[j] + b[j + 1])
             print(f"avaflow1d: warning: lagrangian: a shock formed near x = {x:.6g} at t = {t:.6g}; "
-                  "the velocity form moves shocks at the wrong speed (docs/lagrangian.md)", file=sys.stderr)
+                  "its speed and the state behind it are approximate here (docs/lagrangian.md)",
+                  file=sys.stderr)
 
     # -- the scheme ----------------------------------------------------------------
     def synchronised(self, state):
