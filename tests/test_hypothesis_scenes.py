@@ -45,10 +45,6 @@ SETTINGS = dict(max_examples=EXAMPLES, derandomize=True, deadline=None, database
 #: example below (the minimal one the search found), so the verdict does not depend
 #: on the number of examples.
 KNOWN = {
-    ("lagrangian", "free"): "material that left through a free end is still moved and comes back "
-                            "(LAGRANGIAN_REENTERS)",
-    ("lagrangian", "wall"): "a wall the release does not touch is a free margin: the cap slides "
-                            "through it (LAGRANGIAN_WALL)",
     ("noc", "rest"): "a resting pile's h creeps with m = 0 where the reconstruction has kinks "
                      "(STATIC_CREEP), and a thin margin cell is set moving (STATIC_PILE)",
     ("noc-ft", "rest"): "a resting pile's h creeps with m = 0 (STATIC_CREEP)",
