@@ -52,6 +52,9 @@ OK, REJECT, SHORT, ESCAPE = 0, 1, 2, 3
 #: Reconstructions that the MC band near a margin replaces (limited linear slopes).
 _BANDED = (K.RECON["minmod"], K.RECON["vanleer"], K.RECON["superbee"], K.RECON["weno2"])
 _WENO3 = K.RECON["weno3"]
+#: The K modes of `_update` as an array, so that calls pass int64 values, not literals.
+_KMODE = np.arange(3, dtype=np.int64)
+_FLAGS = np.array([False, True])
 
 Margin = namedtuple("Margin", ("sigma", "P", "xi", "xi_c", "d", "u", "u_s", "a", "b", "inner",
                                "kind"))
@@ -69,13 +72,6 @@ Update = namedtuple("Update", ("x", "u", "case", "inner_new", "outer_new", "marg
 margin cell, their contents (lab momentum) and the inner new cell's parts from the
 inner cell and from the margin cell; the outward momenta before the friction
 threshold and its limits (for the rest test)."""
-
-
-@njit(cache=True)
-def _minmod2(a, b):
-    if a * b > 0.0:
-        return a if abs(a) < abs(b) else b
-    return 0.0
 
 
 @njit(cache=True)
@@ -102,21 +98,6 @@ def _resist(coef, i, u, has_resist, has_u2):
         r = max(r + coef[K.CENTRE, K.RESIST_U2, i] * u * u, 0.0)
     return r
 
-
-@njit(cache=True)
-def _friction(m, limit):
-    r = abs(m) - limit
-    if r > 0.0:
-        return r if m > 0.0 else (-r if m < 0.0 else 0.0)
-    return 0.0
-
-
-@njit(cache=True)
-def _vel(h, m, h_dry):
-    return m / h if h > h_dry else 0.0
-
-
-# -- the margins of a state ------------------------------------------------------------
 
 @njit(cache=True)
 def _layout(marg, nm, x0, dx, L):
@@ -160,7 +141,7 @@ def _fit(h, m, k, marg, P, d, other, x0, dx, vcells, h_dry):
         u, u_s = velocity_fit(h, m, Pk, s, cells, d[k], dx, a, b, h_dry)
     if not (math.isfinite(u) and math.isfinite(u_s)):
         j = i1 if inner >= 1 else Pk
-        u = s * _vel(h[j], m[j], h_dry)
+        u = s * K._velocity(h[j], m[j], h_dry)
         u_s = 0.0
     kind = int(marg[k, MF_KIND])
     if kind == KIND_FAN:
@@ -245,7 +226,7 @@ def _update(mg, hh, mm, dh, dm, beta, hs, ms, fh, parity, dt, v, acc, alpha, coe
     drive_face = s * coef[K.CENTRE, K.DRIVE, P]
     # The interior predictor at the inner node (the lemma's node).
     hs1, ms1 = hs[i1], ms[i1]
-    us1 = _vel(hs1, ms1, h_dry)
+    us1 = K._velocity(hs1, ms1, h_dry)
     fh1 = s * fh[i1]
     fm1 = fh[i1] * us1 + 0.5 * beta1 * hs1 * hs1
     drive1 = s * coef[K.CENTRE, K.DRIVE, i1]
@@ -293,8 +274,8 @@ def _update(mg, hh, mm, dh, dm, beta, hs, ms, fh, parity, dt, v, acc, alpha, coe
         else:
             lim_in = res_in0 * r1
         lim_out = res_out * rf
-        m_in = _friction(m_in, lim_in)
-        m_out = _friction(m_out, lim_out)
+        m_in = K._friction(m_in, lim_in)
+        m_out = K._friction(m_out, lim_out)
 
     # As in the interior corrector: a thin cell's velocity is bounded by the largest
     # wave speed of what it was made of (here the inner node, the face and the margin).
@@ -348,16 +329,16 @@ def _resting(mg, hh, mm, dh, dm, beta, hs, ms, fh, parity, dt, coef, x0, dx, fto
         outer = min(max(0.5 * h_P + s * 0.125 * rest_old[P - 1], 0.0), h_P)
         alpha = outer / h_P
     r = _update(mg, hh, mm, dh, dm, beta, hs, ms, fh, parity, dt, 0.0, 0.0, alpha, coef, x0, dx,
-                fto, ftf, has_resist, has_u2, h_dry, 0)
+                fto, ftf, has_resist, has_u2, h_dry, _KMODE[0])
     if r.m_in != 0.0 or r.m_out != 0.0:
         if not switching:
             return False, empty, 0.0
         # At rest the earth pressure may be anything between K_act and K_pass: held
         # if some K in that range lets friction hold both cells (as in the interior).
         ra = _update(mg, hh, mm, dh, dm, beta, hs, ms, fh, parity, dt, 0.0, 0.0, alpha, coef, x0, dx,
-                     fto, ftf, has_resist, has_u2, h_dry, 1)
+                     fto, ftf, has_resist, has_u2, h_dry, _KMODE[1])
         rp = _update(mg, hh, mm, dh, dm, beta, hs, ms, fh, parity, dt, 0.0, 0.0, alpha, coef, x0, dx,
-                     fto, ftf, has_resist, has_u2, h_dry, 2)
+                     fto, ftf, has_resist, has_u2, h_dry, _KMODE[2])
         if not (K._held(ra.trial_in, rp.trial_in, max(ra.limit_in, rp.limit_in))
                 and K._held(ra.trial_out, rp.trial_out, max(ra.limit_out, rp.limit_out))):
             return False, empty, 0.0
@@ -389,7 +370,7 @@ def _near(w, i1, s, mg, room, sign, d_int, c_int, mode, dx, weno_eps):
         ar = 0.5 / (weno_eps + b * b) ** 2
         return (al * a + ar * b) / (al + ar), 0.0
     if mode == 1:
-        qa, qb = margin_fit(mg.d, dx, sign * w[i1], sign * w[i1 - s], True)
+        qa, qb = margin_fit(mg.d, dx, sign * w[i1], sign * w[i1 - s], room >= 0)
         return -sign * s * (qa + 2.0 * qb * (mg.d + 0.5 * dx)) * dx, sign * qb * dx * dx
     if mode == 2 or room == 1:
         return s * (w[i1] - w[i1 - s]), 0.0
@@ -455,7 +436,7 @@ def _margin_slopes(hh, mm, dh, dm, ch, cm, quadratic, margins, other, nm, recon,
                     a = w[i] - w[i - 1]
                     b = w[i + 1] - w[i]
                     if s > 0:    # MC behind a front, van Leer (smoother) behind a tail
-                        d_[i] = _minmod2(2.0 * a, _minmod2(0.5 * (a + b), 2.0 * b))
+                        d_[i] = K._minmod2(2.0 * a, K._minmod2(0.5 * (a + b), 2.0 * b))
                     else:
                         d_[i] = 2.0 * a * b / (a + b) if a * b > 0.0 else 0.0
                     if quadratic:
@@ -619,13 +600,13 @@ def ft_substep(h, m, parity, rest, has_rest, marg, nm, t, coef, iopt, fopt, fto,
         status, h3, m3, r3, a3, marg3, sp3, ok = _finish(
             margins, nm, marg, hh, mm, dh, dm, beta, hs, ms2, fh2, h2, m2, r2, a2, parity, dt, t,
             coef, x0, dx, fto, ftf, rest, has_rest, has_resist, has_u2, h_dry, lam_cfl, x_min, W,
-            held, True, switching)
+            held, _FLAGS[1], switching)
         if status == OK and ok:
             return OK, h3, m3, r3, a3, l2, g2, marg3, 0.0
     status, h_new, m_new, rest_new, any_rest, marg_new, speed, ok = _finish(
         margins, nm, marg, hh, mm, dh, dm, beta, hs, ms, fh, h_new, m_new, rest_new, any_rest,
         parity, dt, t, coef, x0, dx, fto, ftf, rest, has_rest, has_resist, has_u2, h_dry, lam_cfl,
-        x_min, W, held, False, switching)
+        x_min, W, held, _FLAGS[0], switching)
     return status, h_new, m_new, rest_new, any_rest, left, right, marg_new, speed
 
 
@@ -666,7 +647,7 @@ def _finish(margins, nm, marg, hh, mm, dh, dm, beta, hs, ms, fh, h_new, m_new, r
                 return REJECT, h_new, m_new, rest_out, any_rest, marg_new, abs(v), False
             r = _update(mg, hh, mm, dh, dm, beta, hs, ms, fh, parity, dt, v, acc,
                         _fraction(mg, fto[FTI_FACE] == 1), coef, x0, dx, fto, ftf, has_resist,
-                        has_u2, h_dry, 0)
+                        has_u2, h_dry, _KMODE[0])
         for idx, hv, mv in ((r.inner_new, r.h_in, r.m_in), (r.outer_new, r.h_out, r.m_out)):
             if 0 <= idx < nn:
                 h_new[idx] = hv
@@ -753,7 +734,10 @@ def ft_step(h, m, rest, has_rest, marg, nm, t, coef0, coef1, iopt, fopt, fto, ft
     (substeps_done says how many were).
     """
     half = 0.5 * dt
-    st, h1, m1, r1, a1, l1, g1, mg1, sp = ft_substep(h, m, 0, rest, has_rest, marg, nm, t, coef0,
+    # Parities and modes as int64 values, never literals: numba would compile a call
+    # with a literal argument (and everything it calls) as a specialisation of its own.
+    even, odd = np.int64(0), np.int64(1)
+    st, h1, m1, r1, a1, l1, g1, mg1, sp = ft_substep(h, m, even, rest, has_rest, marg, nm, t, coef0,
                                                      iopt, fopt, fto, ftf, half)
     if st != OK:
         return st, h, m, rest, has_rest, 0.0, 0.0, marg, sp, 0
@@ -762,7 +746,7 @@ def ft_step(h, m, rest, has_rest, marg, nm, t, coef0, coef1, iopt, fopt, fto, ft
         speed = max(speed, abs(mg1[k, MF_U]))
     if half * speed / fopt[K.FOPT_DX] > fopt[K.FOPT_CFL_LIMIT]:
         return REJECT, h1, m1, r1, a1, l1, g1, mg1, speed, 1
-    st, h2, m2, r2, a2, l2, g2, mg2, sp = ft_substep(h1, m1, 1, r1, a1, mg1, nm, t + half, coef1,
+    st, h2, m2, r2, a2, l2, g2, mg2, sp = ft_substep(h1, m1, odd, r1, a1, mg1, nm, t + half, coef1,
                                                      iopt, fopt, fto, ftf, half)
     if st != OK:
         return st, h1, m1, r1, a1, l1, g1, mg1, sp, 1
