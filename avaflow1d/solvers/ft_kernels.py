@@ -151,6 +151,32 @@ def _fit(h, m, k, marg, P, d, other, x0, dx, vcells, h_dry):
     return Margin(s, Pk, s * marg[k, MF_X], s * (x0 + Pk * dx), d[k], u, u_s, a, b, inner, kind)
 
 
+#: Values per margin in the flat arrays of fitted margins (`_fit_all`, `_mg`).
+_MGF = 11
+
+
+@njit(cache=True)
+def _fit_all(hh, mm, marg, nm, P, d, other, x0, dx, vcells, h_dry):
+    """The `Margin` of every row as a flat array of `_MGF` values each (no list of
+    records: numba would compile reflected-list code for it)."""
+    mf = np.empty(nm * _MGF)
+    for k in range(nm):
+        mg = _fit(hh, mm, k, marg, P, d, other, x0, dx, vcells, h_dry)
+        row = (float(mg.sigma), float(mg.P), mg.xi, mg.xi_c, mg.d, mg.u, mg.u_s, mg.a, mg.b,
+               float(mg.inner), float(mg.kind))
+        for f in range(_MGF):
+            mf[_MGF * k + f] = row[f]
+    return mf
+
+
+@njit(cache=True)
+def _mg(mf, k):
+    """The `Margin` of row k of a flat array from `_fit_all`."""
+    o = _MGF * k
+    return Margin(int(mf[o]), int(mf[o + 1]), mf[o + 2], mf[o + 3], mf[o + 4], mf[o + 5],
+                  mf[o + 6], mf[o + 7], mf[o + 8], int(mf[o + 9]), int(mf[o + 10]))
+
+
 @njit(cache=True)
 def _fraction(mg, face_wedge):
     """Part of the margin cell's content beyond its centre (alpha, (75))."""
@@ -379,15 +405,16 @@ def _near(w, i1, s, mg, room, sign, d_int, c_int, mode, dx, weno_eps):
 
 
 @njit(cache=True)
-def _margin_slopes(hh, mm, dh, dm, ch, cm, quadratic, margins, other, nm, recon, fto, dx,
-                   weno_eps, band_ok):
+def _margin_slopes(hh, mm, dh, dm, ch, cm, quadratic, mf, other, nm, recon, fto, dx, weno_eps,
+                   band_ok):
     """Put the margin cells in place in the slopes: zero in the margin cells and the
     vacuum next to them (further out the averages are 0, and so are their slopes),
     the near-margin rule next to each margin cell, MC slopes in a band behind it
     for the limited linear reconstructions."""
     L = len(hh)
     for k in range(nm):
-        for i in (margins[k].P, margins[k].P + margins[k].sigma):
+        mg = _mg(mf, k)
+        for i in (mg.P, mg.P + mg.sigma):
             if 0 <= i < L:
                 dh[i] = 0.0
                 dm[i] = 0.0
@@ -400,9 +427,9 @@ def _margin_slopes(hh, mm, dh, dm, ch, cm, quadratic, margins, other, nm, recon,
         if recon == r:
             banded = True
     for k in range(nm):
-        mg = margins[k]
-        s, P = mg.sigma, mg.P
-        i1 = P - s
+        mg = _mg(mf, k)
+        s, Pk = mg.sigma, mg.P
+        i1 = Pk - s
         if not (0 < i1 < L - 1) or s * (i1 - other[k]) <= 0:
             continue
         room = s * (i1 - other[k]) - 1
@@ -430,7 +457,7 @@ def _margin_slopes(hh, mm, dh, dm, ch, cm, quadratic, margins, other, nm, recon,
                 # Limited slopes flatten or square the smooth profile behind a margin
                 # (docs/front_tracking.md, "Every reconstruction"): MC there.
                 for j in range(2, 2 + band):
-                    i = P - j * s
+                    i = Pk - j * s
                     if not (0 < i < L - 1) or s * (i - other[k]) <= 2:
                         break
                     a = w[i] - w[i - 1]
@@ -450,7 +477,8 @@ def _margin_slopes(hh, mm, dh, dm, ch, cm, quadratic, margins, other, nm, recon,
 
 @njit(cache=True)
 def margin_fits(h, m, parity, marg, nm, fto, fopt, ftf):
-    """The fitted margins of a state: rows (P, xi, d, u, u_s, a, b, short), one per margin."""
+    """The fitted margins of a state: (i, xi, d, u, u_s, a, b, short) for each margin in turn
+    (a flat array of 8 values per margin; i the array index of its margin cell)."""
     return _fits(h, m, parity, marg, nm, fto, fopt[K.FOPT_DX], fopt[K.FOPT_H_DRY], ftf[FTF_XMIN])
 
 
@@ -533,21 +561,21 @@ def ft_substep(h, m, parity, rest, has_rest, marg, nm, t, coef, iopt, fopt, fto,
         # margin at a wall sits on the wall face, with its margin cell the wall cell).
         if not (0 <= P[k] <= L - 1 and 1 <= P[k] - 2 * s <= L - 2):
             return ESCAPE, h, m, rest, has_rest, 0.0, 0.0, marg_new, 0.0
-    margins = [_fit(hh, mm, k, marg, P, d, other, x0, dx, fto[FTI_VCELLS], h_dry)
-               for k in range(nm)]
+    mf = _fit_all(hh, mm, marg, nm, P, d, other, x0, dx, fto[FTI_VCELLS], h_dry)
     # The MC band only behind margins of bodies that spread with both ends moving: a
     # body one of whose margins has stopped is depositing, and its reconstruction
     # stays the interior's (docs/front_tracking.md, "Every reconstruction").
     band_ok = np.zeros(nm, np.bool_)
     for k in range(nm):
-        mg = margins[k]
+        mg = _mg(mf, k)
         ok = mg.u != 0.0 and mg.u_s < 0.0
         j = k + 1 if mg.sigma < 0 else k - 1       # the body's other margin, if any
-        if 0 <= j < nm and margins[j].sigma == -mg.sigma:
-            ok = ok and margins[j].u != 0.0 and margins[j].u_s < 0.0
+        if 0 <= j < nm:
+            other_mg = _mg(mf, j)
+            if other_mg.sigma == -mg.sigma:
+                ok = ok and other_mg.u != 0.0 and other_mg.u_s < 0.0
         band_ok[k] = ok
-    _margin_slopes(hh, mm, dh, dm, ch, cm, quadratic, margins, other, nm, recon, fto, dx, eps,
-                   band_ok)
+    _margin_slopes(hh, mm, dh, dm, ch, cm, quadratic, mf, other, nm, recon, fto, dx, eps, band_ok)
     beta, hs, ms = K.predict(hp, mp, dh, dm, ch, cm, quadratic, rest, has_rest, parity, coef, iopt,
                              fopt, dt)
     for k in range(nm):        # fluxes at margin cells come from the tracking update only
@@ -560,7 +588,7 @@ def ft_substep(h, m, parity, rest, has_rest, marg, nm, t, coef, iopt, fopt, fto,
     content, m_content = K.new_contents(hh, mm, dh, dm, first, count)
     alphas = np.empty(nm)
     for k in range(nm):
-        mg = margins[k]
+        mg = _mg(mf, k)
         s, Pk = mg.sigma, mg.P
         alphas[k] = _fraction(mg, fto[FTI_FACE] == 1)
         i1 = Pk - s
@@ -580,7 +608,7 @@ def ft_substep(h, m, parity, rest, has_rest, marg, nm, t, coef, iopt, fopt, fto,
     held = np.zeros(nm, np.bool_)
     any_held = False
     for k in range(nm):
-        mg = margins[k]
+        mg = _mg(mf, k)
         s, Pk = mg.sigma, mg.P
         i1 = Pk - s
         inner_new = Pk - parity if s < 0 else Pk - 1 - parity
@@ -593,25 +621,26 @@ def ft_substep(h, m, parity, rest, has_rest, marg, nm, t, coef, iopt, fopt, fto,
         ms2 = ms.copy()
         for k in range(nm):
             if held[k]:
-                ms2[margins[k].P - margins[k].sigma] = 0.0
+                mg = _mg(mf, k)
+                ms2[mg.P - mg.sigma] = 0.0
         h2, m2, fh2, r2, a2, l2, g2 = K.correct(
             hh, dh, dm, ch, cm, quadratic, beta, hs, ms2, content, m_content, parity, coef, iopt,
             fopt, dt)
         status, h3, m3, r3, a3, marg3, sp3, ok = _finish(
-            margins, nm, marg, hh, mm, dh, dm, beta, hs, ms2, fh2, h2, m2, r2, a2, parity, dt, t,
+            mf, nm, marg, hh, mm, dh, dm, beta, hs, ms2, fh2, h2, m2, r2, a2, parity, dt, t,
             coef, x0, dx, fto, ftf, rest, has_rest, has_resist, has_u2, h_dry, lam_cfl, x_min, W,
             held, _FLAGS[1], switching)
         if status == OK and ok:
             return OK, h3, m3, r3, a3, l2, g2, marg3, 0.0
     status, h_new, m_new, rest_new, any_rest, marg_new, speed, ok = _finish(
-        margins, nm, marg, hh, mm, dh, dm, beta, hs, ms, fh, h_new, m_new, rest_new, any_rest,
+        mf, nm, marg, hh, mm, dh, dm, beta, hs, ms, fh, h_new, m_new, rest_new, any_rest,
         parity, dt, t, coef, x0, dx, fto, ftf, rest, has_rest, has_resist, has_u2, h_dry, lam_cfl,
         x_min, W, held, _FLAGS[0], switching)
     return status, h_new, m_new, rest_new, any_rest, left, right, marg_new, speed
 
 
 @njit(cache=True)
-def _finish(margins, nm, marg, hh, mm, dh, dm, beta, hs, ms, fh, h_new, m_new, rest_new, any_rest,
+def _finish(mf, nm, marg, hh, mm, dh, dm, beta, hs, ms, fh, h_new, m_new, rest_new, any_rest,
             parity, dt, t, coef, x0, dx, fto, ftf, rest, has_rest, has_resist, has_u2, h_dry,
             lam_cfl, x_min, W, held, retry, switching):
     """The tracking update of every margin after the corrector, the vacuum, the
@@ -619,11 +648,16 @@ def _finish(margins, nm, marg, hh, mm, dh, dm, beta, hs, ms, fh, h_new, m_new, r
     # h_new, m_new and rest_new are the corrector's own arrays: changed in place.
     marg_new = marg.copy()
     nn = len(h_new)
-    rest_out = rest_new if any_rest else np.full(nn, np.nan)
+    if any_rest:
+        rest_out = rest_new
+    else:
+        rest_out = np.empty(nn)
+        for j in range(nn):
+            rest_out[j] = np.nan
     margin_new = np.empty(nm, np.int64)
     confirmed = True
     for k in range(nm):
-        mg = margins[k]
+        mg = _mg(mf, k)
         s = mg.sigma
         done, r, rslope = _resting(mg, hh, mm, dh, dm, beta, hs, ms, fh, parity, dt, coef, x0, dx,
                                    fto, ftf, rest, has_rest, has_resist, has_u2, h_dry, switching)
@@ -676,31 +710,31 @@ def _finish(margins, nm, marg, hh, mm, dh, dm, beta, hs, ms, fh, h_new, m_new, r
     # three cells keeps the velocity of its update: there is nothing to fit).
     fits = _fits(h_new, m_new, parity_new, marg_new, nm, fto, dx, h_dry, x_min)
     for k in range(nm):
-        if fits[k, 7] != 0.0:
+        if fits[8 * k + 7] != 0.0:
             continue
         s = int(marg_new[k, MF_SIGMA])
         kind = marg_new[k, MF_KIND]
         if kind == KIND_EDGE:
-            marg_new[k, MF_U] = s * fits[k, 3]
-        j = int(fits[k, 0])
+            marg_new[k, MF_U] = s * fits[8 * k + 3]
+        j = int(fits[8 * k + 0])
         in_fan = kind == KIND_FAN and math.isfinite(marg[k, MF_T0]) and \
             fan_width(t - marg[k, MF_T0], marg[k, MF_HE], marg[k, MF_BETA]) < W * dx
         if fto[FTI_MOMENTUM] != 0 or in_fan or not (0 <= j < nn and h_new[j] > 0.0):
             continue
-        if kind == KIND_EDGE and fits[k, 3] == 0.0 and fits[k, 4] == 0.0:
+        if kind == KIND_EDGE and fits[8 * k + 3] == 0.0 and fits[8 * k + 4] == 0.0:
             # Material at rest behind the margin: the margin cell keeps the momentum
             # its update gave it (a fitted velocity of 0 would let an edge that
             # friction does not hold move without momentum, docs/rest.md, 3).
             continue
         if kind == KIND_FAN:
             beta_m = _interp(coef, K.CENTRE, K.BETA_ACT, marg_new[k, MF_X], x0, dx)
-            m_new[j] = s * tip_momentum(fits[k, 5], fits[k, 6], fits[k, 2], h_new[j] * dx,
+            m_new[j] = s * tip_momentum(fits[8 * k + 5], fits[8 * k + 6], fits[8 * k + 2], h_new[j] * dx,
                                         s * marg_new[k, MF_U], beta_m) / dx
         else:
-            m_new[j] = s * h_new[j] * (fits[k, 3] + fits[k, 4] * (2.0 / 3.0) * fits[k, 2])
+            m_new[j] = s * h_new[j] * (fits[8 * k + 3] + fits[8 * k + 4] * (2.0 / 3.0) * fits[8 * k + 2])
     any_out = any_rest
     for k in range(nm):
-        if margins[k].u == 0.0:      # a resting margin may have stored its split
+        if mf[_MGF * k + 5] == 0.0:  # a resting margin (u = 0) may have stored its split
             any_out = True
     return OK, h_new, m_new, rest_out, any_out, marg_new, 0.0, True
 
@@ -713,14 +747,15 @@ def _fits(h, m, parity, marg, nm, fto, dx, h_dry, x_min):
     L = n + 2
     x0 = x_min - (0.5 + 0.5 * parity) * dx
     P, d, other = _layout(marg, nm, x0, dx, L)
-    out = np.empty((nm, 8))
+    # Flat (nm * 8): a 2-d allocation would compile numba's shape-error formatting.
+    out = np.empty(nm * 8)
     for k in range(nm):
         # On the unpadded arrays: padded index P is array index P - 1.
         mg = _fit(h, m, k, marg, P - 1, d, other - 1, x0 + dx, dx, fto[FTI_VCELLS], h_dry)
-        out[k, 0], out[k, 1], out[k, 2], out[k, 3] = mg.P, mg.xi, mg.d, mg.u
-        out[k, 4], out[k, 5], out[k, 6] = mg.u_s, mg.a, mg.b
         short = mg.sigma * (P[k] - other[k]) < 3 and other[k] != 0 and other[k] != L - 1
-        out[k, 7] = 1.0 if short else 0.0
+        out[8 * k], out[8 * k + 1], out[8 * k + 2], out[8 * k + 3] = mg.P, mg.xi, mg.d, mg.u
+        out[8 * k + 4], out[8 * k + 5], out[8 * k + 6] = mg.u_s, mg.a, mg.b
+        out[8 * k + 7] = 1.0 if short else 0.0
     return out
 
 
@@ -753,4 +788,3 @@ def ft_step(h, m, rest, has_rest, marg, nm, t, coef0, coef1, iopt, fopt, fto, ft
     # An open end lets material leave, never enter (docs/numerics.md, "Boundaries").
     left, right = K.no_entry(h2, m2, r2, l1 + l2, g1 + g2, iopt, fopt)
     return OK, h2, m2, r2, a2, left, right, mg2, 0.0, 2
-

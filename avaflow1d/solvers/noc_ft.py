@@ -217,7 +217,7 @@ class NocFt(Noc):
                     if self._short(state):   # a short release: its own velocity at the margin
                         marg[k, self._F.MF_U] = float(p.initial.u(np.array([marg[k, self._F.MF_X]]))[0])
                     else:
-                        marg[k, self._F.MF_U] = marg[k, self._F.MF_SIGMA] * fits[k, 3]
+                        marg[k, self._F.MF_U] = marg[k, self._F.MF_SIGMA] * fits[8 * k + 3]
         self._report()
         return self._summarise(state)
 
@@ -309,8 +309,8 @@ class NocFt(Noc):
         if len(marg) != len(before):
             return False
         x, s, u = marg[:, F.MF_X], marg[:, F.MF_SIGMA], marg[:, F.MF_U]
-        if x.min() < p.x_min + 2.0 * dx or x.max() > p.x_max - 2.0 * dx:
-            return False
+        if x.min() < p.x_min + dx or x.max() > p.x_max - dx:
+            return False                          # in a boundary cell (`_topology`)
         for j in range(len(marg)):
             if u[j] == 0.0 and s[j] * (x[j] - before[j, F.MF_X]) < 0.0:
                 return False                      # an edge sliding back (`_merge_empty_resting`)
