@@ -226,3 +226,31 @@ def test_no_thin_cell_outruns_the_cap(fine_caps, reconstruction):
             fastest = float(np.abs(u[h > 0.0]).max())
             front = float(cap.u(np.array([cap.front(t)]), t)[0])
             assert fastest <= 1.1 * front, (cells, t, fastest, front)
+
+
+@pytest.mark.parametrize("reconstruction", RECONSTRUCTIONS)
+def test_reservoir_at_a_free_end_stays(reconstruction):
+    """Ritter's reservoir reaching a free upslope end, at rest there: nothing leaves.
+
+    Dry ghosts wherever the boundary cell moved inwards made it drain as soon as
+    rounding noise (m ~ 1e-60) reached the end: with central slopes 4.7 % of the
+    mass had left through x = -500 m by t = 20 s, and h at the end was 7.7 m.
+    """
+    doc = {
+        "scene": {"title": "dam break", "units": "physical"},
+        "domain": {"x_min": "-500 m", "x_max": "1500 m", "cells": 400},
+        "topography": {"kind": "plane", "inclination": "0 deg"},
+        "material": {"basal_friction": "0 deg", "internal_friction": "0 deg",
+                     "earth_pressure": "isotropic"},
+        "release": {"kind": "riemann", "position": "0 m", "left_h": f"{H0} m", "left_u": "0 m/s",
+                    "right_h": "0 m", "right_u": "0 m/s"},
+        "boundaries": {"left": "free", "right": "free"},
+        "solver": {"name": "noc", "cfl": 0.4, "reconstruction": reconstruction},
+        "output": {"times": ["0 s", "10 s", f"{T} s"]},
+    }
+    ds = avaflow1d.run(load_scene_dict(doc))
+    assert_budget(ds)
+    assert abs(float(ds.mass_inflow_left[-1])) <= 1e-12 * float(ds.mass[0])   # rounding only
+    # The fan's back edge is at -c0 t = -198 m: the reservoir's end is untouched (but
+    # for the scheme's numerical precursors, at rounding level).
+    np.testing.assert_allclose(ds.h.values[-1][:10], H0, rtol=1e-9)

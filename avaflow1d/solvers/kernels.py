@@ -227,10 +227,7 @@ def _open_ghosts(hp, mp, edge, g0, g1, normal, h_dry):
     """
     u = _velocity(hp[edge], mp[edge], h_dry)
     for g in (g0, g1):
-        if u * normal < 0.0:
-            hp[g] = 0.0
-        else:
-            hp[g] = max(hp[g], 0.0)
+        hp[g] = max(hp[g], 0.0)
         mp[g] = hp[g] * u
 
 

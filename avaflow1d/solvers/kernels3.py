@@ -581,9 +581,13 @@ def step(h, m, rest, has_rest, coef0, coef1, iopt, fopt, dt):
     Returns (status, h, m, rest, any_rest, left, right, speed) as `kernels.step`.
     """
     half = 0.5 * dt
-    h1, m1, r1, any1, l1, g1 = substep(h, m, 0, rest, has_rest, coef0, iopt, fopt, half)
+    # int64 parities, not literals: each literal would compile substep once more.
+    even, odd = np.int64(0), np.int64(1)
+    h1, m1, r1, any1, l1, g1 = substep(h, m, even, rest, has_rest, coef0, iopt, fopt, half)
     speed = max_speed(h1, m1, coef1, iopt[k.IOPT_SWITCHING] != 0, fopt[k.FOPT_H_DRY])
     if half * speed / fopt[k.FOPT_DX] > fopt[k.FOPT_CFL_LIMIT]:
         return 1, h1, m1, r1, any1, l1, g1, speed
-    h2, m2, r2, any2, l2, g2 = substep(h1, m1, 1, r1, any1, coef1, iopt, fopt, half)
-    return 0, h2, m2, r2, any2, l1 + l2, g1 + g2, speed
+    h2, m2, r2, any2, l2, g2 = substep(h1, m1, odd, r1, any1, coef1, iopt, fopt, half)
+    # An open end lets material leave, never enter (docs/numerics.md, "Boundaries").
+    left, right = k.no_entry(h2, m2, r2, l1 + l2, g1 + g2, iopt, fopt)
+    return 0, h2, m2, r2, any2, left, right, speed
