@@ -116,9 +116,10 @@ def test_switch_is_invariant_under_affine_scaling():
 
 # -- the paper's problems ----------------------------------------------------------------
 
+@pytest.mark.parametrize("solver", ["noc", "noc-ft"])
 @pytest.mark.parametrize("cells", [90, 360])
-def test_travelling_shock(cells):
-    scene = load_scene(CONFIGS / "shock.toml", [f"domain.cells={cells}"] + ORDER3)
+def test_travelling_shock(cells, solver):
+    scene = load_scene(CONFIGS / "shock.toml", [f"domain.cells={cells}", f"solver.name={solver}"] + ORDER3)
     ds = avaflow1d.run(scene)
     dx = 36.0 / cells
     h = ds.h.sel(time=6.0).values
@@ -245,7 +246,7 @@ def test_order3_defaults_to_weno3_and_says_so():
     ({"solver__reconstruction": "minmod"}, "solver.reconstruction"),
     ({"solver__reconstruction": "weno2"}, "solver.reconstruction"),
     ({"solver__predictor": "jacobian-free", "solver__reconstruction": "weno3"}, "solver.predictor"),
-    ({"solver__name": "noc-ft", "solver__reconstruction": "weno3"}, "solver.order"),
+    ({"solver__name": "noc-ft", "solver__reconstruction": "minmod"}, "solver.reconstruction"),
 ])
 def test_order3_refuses_what_it_does_not_support(changes, where):
     doc = scene_doc(CAP, solver__order=3, output__times=[0.0, 0.5], **changes)

@@ -210,12 +210,15 @@ def _acceleration(mg, coef, x0, dx, has_resist, has_u2):
 # -- the tracking update of one margin ---------------------------------------------------
 
 @njit(cache=True)
-def _update(mg, hh, mm, dh, dm, beta, hs, ms, fh, parity, dt, v, acc, alpha, coef, x0, dx, fto,
-            ftf, has_resist, has_u2, h_dry, kmode):
+def _update(mg, hh, mm, dh, dm, beta, hs, ms, fh, conv, press, parity, dt, v, acc, alpha, coef, x0,
+            dx, fto, ftf, has_resist, has_u2, h_dry, kmode):
     """(72)-(74) for a margin moving with outward speed v and acceleration acc.
 
-    hh, mm, dh, dm, beta, hs, ms, fh are the substep's padded arrays (fh the
-    interior mass flux after the draining limiter); alpha the part (75) of the
+    hh, mm, dh, dm, beta, hs, ms, fh are the substep's padded arrays (dh, dm the
+    slopes that give the half contents h/2 +- dh/8, hs, ms the mid-step predicted
+    values, fh the interior mass flux after the draining limiter); conv and press
+    hold, at the inner node, the time integrals (per dt) of m u and h^2/2, so that
+    the momentum flux there is conv + beta press; alpha is the part (75) of the
     margin cell's content beyond its centre.  kmode 0 takes the predictor's K at
     the inner node and K_act at the face; 1 and 2 take K_act or K_pass at both
     (the two ends of the K range of a cell at rest).  Returns an `Update`.
@@ -254,7 +257,7 @@ def _update(mg, hh, mm, dh, dm, beta, hs, ms, fh, parity, dt, v, acc, alpha, coe
     hs1, ms1 = hs[i1], ms[i1]
     us1 = K._velocity(hs1, ms1, h_dry)
     fh1 = s * fh[i1]
-    fm1 = fh[i1] * us1 + 0.5 * beta1 * hs1 * hs1
+    fm1 = conv[i1] + beta1 * press[i1]
     drive1 = s * coef[K.CENTRE, K.DRIVE, i1]
 
     half_h = 0.5 * hh[i1] + s * 0.125 * dh[i1]
@@ -332,8 +335,8 @@ def _update(mg, hh, mm, dh, dm, beta, hs, ms, fh, parity, dt, v, acc, alpha, coe
 
 
 @njit(cache=True)
-def _resting(mg, hh, mm, dh, dm, beta, hs, ms, fh, parity, dt, coef, x0, dx, fto, ftf, rest_old,
-             has_rest_old, has_resist, has_u2, h_dry, switching):
+def _resting(mg, hh, mm, dh, dm, beta, hs, ms, fh, conv, press, parity, dt, coef, x0, dx, fto, ftf,
+             rest_old, has_rest_old, has_resist, has_u2, h_dry, switching):
     """The update of a margin whose material is at rest, if friction holds it.
 
     Returns (held, update, rest_slope): the margin is tried as staying where it
@@ -354,16 +357,16 @@ def _resting(mg, hh, mm, dh, dm, beta, hs, ms, fh, parity, dt, coef, x0, dx, fto
         # margin cell (case I): its outer part is exactly that margin cell.
         outer = min(max(0.5 * h_P + s * 0.125 * rest_old[P - 1], 0.0), h_P)
         alpha = outer / h_P
-    r = _update(mg, hh, mm, dh, dm, beta, hs, ms, fh, parity, dt, 0.0, 0.0, alpha, coef, x0, dx,
+    r = _update(mg, hh, mm, dh, dm, beta, hs, ms, fh, conv, press, parity, dt, 0.0, 0.0, alpha, coef, x0, dx,
                 fto, ftf, has_resist, has_u2, h_dry, _KMODE[0])
     if r.m_in != 0.0 or r.m_out != 0.0:
         if not switching:
             return False, empty, 0.0
         # At rest the earth pressure may be anything between K_act and K_pass: held
         # if some K in that range lets friction hold both cells (as in the interior).
-        ra = _update(mg, hh, mm, dh, dm, beta, hs, ms, fh, parity, dt, 0.0, 0.0, alpha, coef, x0, dx,
+        ra = _update(mg, hh, mm, dh, dm, beta, hs, ms, fh, conv, press, parity, dt, 0.0, 0.0, alpha, coef, x0, dx,
                      fto, ftf, has_resist, has_u2, h_dry, _KMODE[1])
-        rp = _update(mg, hh, mm, dh, dm, beta, hs, ms, fh, parity, dt, 0.0, 0.0, alpha, coef, x0, dx,
+        rp = _update(mg, hh, mm, dh, dm, beta, hs, ms, fh, conv, press, parity, dt, 0.0, 0.0, alpha, coef, x0, dx,
                      fto, ftf, has_resist, has_u2, h_dry, _KMODE[2])
         if not (K._held(ra.trial_in, rp.trial_in, max(ra.limit_in, rp.limit_in))
                 and K._held(ra.trial_out, rp.trial_out, max(ra.limit_out, rp.limit_out))):
@@ -523,6 +526,40 @@ def _overwrite_fan(h_new, m_new, k, marg, t_new, parity, x_min, dx):
 
 
 @njit(cache=True)
+def _room(marg, nm, P, other, L):
+    """`SHORT` if a body spans fewer than three cells, `ESCAPE` if a margin cell or the
+    two behind it are not cells of the grid, else `OK`."""
+    for k in range(nm):
+        s = int(marg[k, MF_SIGMA])
+        if s * (P[k] - other[k]) < 3 and (other[k] != 0 and other[k] != L - 1):
+            return SHORT
+        # (A margin at a wall sits on the wall face, with its margin cell the wall cell.)
+        if not (0 <= P[k] <= L - 1 and 1 <= P[k] - 2 * s <= L - 2):
+            return ESCAPE
+    return OK
+
+
+@njit(cache=True)
+def _margin_contents(content, m_content, hh, mm, dh, dm, mf, nm, parity, count, fto):
+    """The NT contents of the two new cells at each margin: the inner cell's half next
+    to the margin cell (h/2 + sigma dh/8) and the margin cell's content split by the
+    partition alpha (75)."""
+    for k in range(nm):
+        mg = _mg(mf, k)
+        s, Pk = mg.sigma, mg.P
+        alpha = _fraction(mg, fto[FTI_FACE] == 1)
+        i1 = Pk - s
+        inner = Pk - parity if s < 0 else Pk - 1 - parity
+        outer = Pk - 1 - parity if s < 0 else Pk - parity
+        if 0 <= inner < count:
+            content[inner] = 0.5 * hh[i1] + s * 0.125 * dh[i1] + (1.0 - alpha) * hh[Pk]
+            m_content[inner] = 0.5 * mm[i1] + s * 0.125 * dm[i1] + (1.0 - alpha) * mm[Pk]
+        if 0 <= outer < count:
+            content[outer] = alpha * hh[Pk]
+            m_content[outer] = alpha * mm[Pk]
+
+
+@njit(cache=True)
 def ft_substep(h, m, parity, rest, has_rest, marg, nm, t, coef, iopt, fopt, fto, ftf, dt):
     """One elementary noc-ft step of length dt from the state h, m at parity `parity`.
 
@@ -553,14 +590,9 @@ def ft_substep(h, m, parity, rest, has_rest, marg, nm, t, coef, iopt, fopt, fto,
     hh = hp[1:L + 1]
     mm = mp[1:L + 1]
     P, d, other = _layout(marg, nm, x0, dx, L)
-    for k in range(nm):
-        s = int(marg[k, MF_SIGMA])
-        if s * (P[k] - other[k]) < 3 and (other[k] != 0 and other[k] != L - 1):
-            return SHORT, h, m, rest, has_rest, 0.0, 0.0, marg_new, 0.0
-        # The margin cell and the two cells behind it must be cells of the grid (a
-        # margin at a wall sits on the wall face, with its margin cell the wall cell).
-        if not (0 <= P[k] <= L - 1 and 1 <= P[k] - 2 * s <= L - 2):
-            return ESCAPE, h, m, rest, has_rest, 0.0, 0.0, marg_new, 0.0
+    status = _room(marg, nm, P, other, L)
+    if status != OK:
+        return status, h, m, rest, has_rest, 0.0, 0.0, marg_new, 0.0
     mf = _fit_all(hh, mm, marg, nm, P, d, other, x0, dx, fto[FTI_VCELLS], h_dry)
     # The MC band only behind margins of bodies that spread with both ends moving: a
     # body one of whose margins has stopped is depositing, and its reconstruction
@@ -586,27 +618,43 @@ def ft_substep(h, m, parity, rest, has_rest, marg, nm, t, coef, iopt, fopt, fto,
     first = 0 if parity == 0 else 1
     count = L - 1 if parity == 0 else L - 3
     content, m_content = K.new_contents(hh, mm, dh, dm, first, count)
-    alphas = np.empty(nm)
-    for k in range(nm):
-        mg = _mg(mf, k)
-        s, Pk = mg.sigma, mg.P
-        alphas[k] = _fraction(mg, fto[FTI_FACE] == 1)
-        i1 = Pk - s
-        inner = Pk - parity if s < 0 else Pk - 1 - parity
-        outer = Pk - 1 - parity if s < 0 else Pk - parity
-        if 0 <= inner < count:
-            content[inner] = 0.5 * hh[i1] + s * 0.125 * dh[i1] + (1.0 - alphas[k]) * hh[Pk]
-            m_content[inner] = 0.5 * mm[i1] + s * 0.125 * dm[i1] + (1.0 - alphas[k]) * mm[Pk]
-        if 0 <= outer < count:
-            content[outer] = alphas[k] * hh[Pk]
-            m_content[outer] = alphas[k] * mm[Pk]
+    _margin_contents(content, m_content, hh, mm, dh, dm, mf, nm, parity, count, fto)
     h_new, m_new, fh, rest_new, any_rest, left, right = K.correct(
         hh, dh, dm, ch, cm, quadratic, beta, hs, ms, content, m_content, parity, coef, iopt, fopt,
         dt)
 
     # Resting margins whose inner node alone was given a momentum (docs/rest.md, 3).
+    held = _held_nodes(mf, nm, mm, ms, m_new, parity)
+    if held.any():
+        ms2 = ms.copy()
+        for k in range(nm):
+            if held[k]:
+                mg = _mg(mf, k)
+                ms2[mg.P - mg.sigma] = 0.0
+        h2, m2, fh2, r2, a2, l2, g2 = K.correct(
+            hh, dh, dm, ch, cm, quadratic, beta, hs, ms2, content, m_content, parity, coef, iopt,
+            fopt, dt)
+        conv2, press2 = _node_fluxes(mf, nm, fh2, hs, ms2, h_dry)
+        status, h3, m3, r3, a3, marg3, sp3, ok = _finish(
+            mf, nm, marg, hh, mm, dh, dm, beta, hs, ms2, fh2, conv2, press2,
+            h2, m2, r2, a2, parity, dt, t,
+            coef, x0, dx, fto, ftf, rest, has_rest, has_resist, has_u2, h_dry, lam_cfl, x_min, W,
+            held, _FLAGS[1], switching)
+        if status == OK and ok:
+            return OK, h3, m3, r3, a3, l2, g2, marg3, 0.0
+    conv, press = _node_fluxes(mf, nm, fh, hs, ms, h_dry)
+    status, h_new, m_new, rest_new, any_rest, marg_new, speed, ok = _finish(
+        mf, nm, marg, hh, mm, dh, dm, beta, hs, ms, fh, conv, press,
+        h_new, m_new, rest_new, any_rest, parity, dt, t, coef, x0, dx, fto, ftf, rest, has_rest, has_resist, has_u2, h_dry, lam_cfl,
+        x_min, W, held, _FLAGS[0], switching)
+    return status, h_new, m_new, rest_new, any_rest, left, right, marg_new, speed
+
+
+@njit(cache=True)
+def _held_nodes(mf, nm, mm, ms, m_new, parity):
+    """Margins whose material is at rest but whose inner node got a predicted momentum
+    while the new cell beyond it was held (docs/rest.md, section 3)."""
     held = np.zeros(nm, np.bool_)
-    any_held = False
     for k in range(nm):
         mg = _mg(mf, k)
         s, Pk = mg.sigma, mg.P
@@ -616,31 +664,28 @@ def ft_substep(h, m, parity, rest, has_rest, marg, nm, t, coef, iopt, fopt, fto,
         if (mg.u == 0.0 and mg.u_s == 0.0 and mm[Pk] == 0.0 and mm[i1] == 0.0 and ms[i1] != 0.0
                 and 0 <= oth < len(m_new) and m_new[oth] == 0.0):
             held[k] = True
-            any_held = True
-    if any_held:
-        ms2 = ms.copy()
-        for k in range(nm):
-            if held[k]:
-                mg = _mg(mf, k)
-                ms2[mg.P - mg.sigma] = 0.0
-        h2, m2, fh2, r2, a2, l2, g2 = K.correct(
-            hh, dh, dm, ch, cm, quadratic, beta, hs, ms2, content, m_content, parity, coef, iopt,
-            fopt, dt)
-        status, h3, m3, r3, a3, marg3, sp3, ok = _finish(
-            mf, nm, marg, hh, mm, dh, dm, beta, hs, ms2, fh2, h2, m2, r2, a2, parity, dt, t,
-            coef, x0, dx, fto, ftf, rest, has_rest, has_resist, has_u2, h_dry, lam_cfl, x_min, W,
-            held, _FLAGS[1], switching)
-        if status == OK and ok:
-            return OK, h3, m3, r3, a3, l2, g2, marg3, 0.0
-    status, h_new, m_new, rest_new, any_rest, marg_new, speed, ok = _finish(
-        mf, nm, marg, hh, mm, dh, dm, beta, hs, ms, fh, h_new, m_new, rest_new, any_rest,
-        parity, dt, t, coef, x0, dx, fto, ftf, rest, has_rest, has_resist, has_u2, h_dry, lam_cfl,
-        x_min, W, held, _FLAGS[0], switching)
-    return status, h_new, m_new, rest_new, any_rest, left, right, marg_new, speed
+    return held
 
 
 @njit(cache=True)
-def _finish(mf, nm, marg, hh, mm, dh, dm, beta, hs, ms, fh, h_new, m_new, rest_new, any_rest,
+def _node_fluxes(mf, nm, fh, hs, ms, h_dry):
+    """conv (m u) and press (h^2/2) at each margin's inner node, by the midpoint rule of
+    the second-order predictor (read only there)."""
+    L = len(fh)
+    conv = np.empty(L)
+    press = np.empty(L)
+    for k in range(nm):
+        mg = _mg(mf, k)
+        i1 = mg.P - mg.sigma
+        if 0 <= i1 < L:
+            conv[i1] = fh[i1] * K._velocity(hs[i1], ms[i1], h_dry)
+            press[i1] = 0.5 * hs[i1] * hs[i1]
+    return conv, press
+
+
+@njit(cache=True)
+def _finish(mf, nm, marg, hh, mm, dh, dm, beta, hs, ms, fh, conv, press, h_new, m_new, rest_new,
+            any_rest,
             parity, dt, t, coef, x0, dx, fto, ftf, rest, has_rest, has_resist, has_u2, h_dry,
             lam_cfl, x_min, W, held, retry, switching):
     """The tracking update of every margin after the corrector, the vacuum, the
@@ -659,8 +704,9 @@ def _finish(mf, nm, marg, hh, mm, dh, dm, beta, hs, ms, fh, h_new, m_new, rest_n
     for k in range(nm):
         mg = _mg(mf, k)
         s = mg.sigma
-        done, r, rslope = _resting(mg, hh, mm, dh, dm, beta, hs, ms, fh, parity, dt, coef, x0, dx,
-                                   fto, ftf, rest, has_rest, has_resist, has_u2, h_dry, switching)
+        done, r, rslope = _resting(mg, hh, mm, dh, dm, beta, hs, ms, fh, conv, press, parity, dt,
+                                   coef, x0, dx, fto, ftf, rest, has_rest, has_resist, has_u2,
+                                   h_dry, switching)
         if retry and held[k]:
             oth = (mg.P - parity if s < 0 else mg.P - 1 - parity) - s
             if not (done and r.x == s * mg.xi and 0 <= oth < nn and m_new[oth] == 0.0):
@@ -679,7 +725,7 @@ def _finish(mf, nm, marg, hh, mm, dh, dm, beta, hs, ms, fh, h_new, m_new, rest_n
                 v = mg.u + 0.5 * dt * acc
             if abs(v) * dt > lam_cfl * dx:
                 return REJECT, h_new, m_new, rest_out, any_rest, marg_new, abs(v), False
-            r = _update(mg, hh, mm, dh, dm, beta, hs, ms, fh, parity, dt, v, acc,
+            r = _update(mg, hh, mm, dh, dm, beta, hs, ms, fh, conv, press, parity, dt, v, acc,
                         _fraction(mg, fto[FTI_FACE] == 1), coef, x0, dx, fto, ftf, has_resist,
                         has_u2, h_dry, _KMODE[0])
         for idx, hv, mv in ((r.inner_new, r.h_in, r.m_in), (r.outer_new, r.h_out, r.m_out)):

@@ -154,7 +154,7 @@ class Noc(Backend):
             choices=("active", "passive")),
         Key("order", "int", 2, "Order of the scheme: 2 (the schemes above), or 3 (central WENO "
             "quadratics, Cauchy-Kovalevskaya predictor, Simpson quadrature; reconstruction weno3, "
-            "its default, or central3; noc only; docs/third_order.md).", minimum=2, maximum=3),
+            "its default, or central3; docs/third_order.md).", minimum=2, maximum=3),
     )
 
     def __init__(self, problem, **options):
@@ -241,9 +241,6 @@ class Noc(Backend):
         if o["predictor"] != "jacobian":
             raise OptionError("solver.predictor", "'jacobian-free' is not available with solver.order "
                               "= 3 (its predictor is a Cauchy-Kovalevskaya expansion)")
-        if not self._fused:
-            raise OptionError("solver.order", f"3 is not available with solver {self.name!r} yet (its "
-                              "margin treatment is second order); use noc")
         self._iopt3, self._fopt3 = kernels3.options(self._iopt, self._fopt,
                                                     o["reconstruction"] == "central3")
         p, dx = self.problem, self.dx

@@ -123,6 +123,10 @@ class NocFt(Noc):
         from . import ft_kernels as F   # numba loads with the backend, not at import
 
         self._F = F
+        if self._k3 is not None:
+            from . import ft_kernels3
+
+            self._F3 = ft_kernels3
         o = self.options
         self.h_min = 1e-4 * problem.h_scale     # captured sides only (no margin left)
         fto = np.zeros(F.FTI_SIZE, np.int64)
@@ -282,10 +286,16 @@ class NocFt(Noc):
         if nm == 0:
             return self._captured_step(state, dt)
         rest = state.rest
-        status, h, m, rest, any_rest, left, right, marg, speed, done = F.ft_step(
-            state.h, state.m, self._no_rest if rest is None else rest, rest is not None, marg, nm,
-            state.t, self._coef_array[0], self._coef_array[1], self._iopt, self._fopt, self._fto,
-            self._ftf, dt)
+        rest_in = self._no_rest if rest is None else rest
+        if self._k3 is not None:
+            status, h, m, rest, any_rest, left, right, marg, speed, done = self._F3.ft_step3(
+                state.h, state.m, rest_in, rest is not None, marg, nm, state.t, self._coef_array[0],
+                self._coef_array[1], self._coef3[0], self._coef3[1], self._iopt3, self._fopt3,
+                self._fto, self._ftf, dt)
+        else:
+            status, h, m, rest, any_rest, left, right, marg, speed, done = F.ft_step(
+                state.h, state.m, rest_in, rest is not None, marg, nm, state.t, self._coef_array[0],
+                self._coef_array[1], self._iopt, self._fopt, self._fto, self._ftf, dt)
         if status == F.REJECT:
             raise StepRejected(0.9 * 2.0 * CFL_LIMIT * self.dx / speed,
                                f"a Courant number of {0.5 * dt * speed / self.dx:.3f} > {CFL_LIMIT}")
@@ -328,9 +338,17 @@ class NocFt(Noc):
     def _captured_step(self, state, dt):
         """A step without any margin: `noc` with its cut-off vacuum."""
         rest = state.rest
-        status, h, m, rest, any_rest, left, right, speed = self._k.step(
-            state.h, state.m, self._no_rest if rest is None else rest, rest is not None,
-            self._coef_array[0], self._coef_array[1], self._iopt_captured, self._fopt, dt)
+        rest_in = self._no_rest if rest is None else rest
+        if self._k3 is not None:
+            iopt3 = self._iopt3.copy()
+            iopt3[self._k.IOPT_CUTOFF] = 1
+            status, h, m, rest, any_rest, left, right, speed = self._k3.step(
+                state.h, state.m, rest_in, rest is not None, self._coef3[0], self._coef3[1], iopt3,
+                self._fopt3, dt)
+        else:
+            status, h, m, rest, any_rest, left, right, speed = self._k.step(
+                state.h, state.m, rest_in, rest is not None, self._coef_array[0], self._coef_array[1],
+                self._iopt_captured, self._fopt, dt)
         if status:
             raise self._rejected(0.5 * dt, speed)
         return replace(state, h=h, m=m, inflow_left=state.inflow_left + left,
@@ -343,7 +361,7 @@ class NocFt(Noc):
         half = 0.5 * dt
         start = state
         for _ in range(2):
-            state = self._substep(state, half)
+            state = self._one_substep(state, half)
         # An open end lets material leave, never enter (docs/numerics.md, "Boundaries").
         h, m = state.h.copy(), state.m.copy()
         rest = np.full(len(h), np.nan) if state.rest is None else state.rest.copy()
@@ -354,7 +372,7 @@ class NocFt(Noc):
                         rest=None if np.isnan(rest).all() else rest)
         return self._summarise(self._topology(state, None))
 
-    def _substep(self, state, dt):
+    def _one_substep(self, state, dt):
         F = self._F
         if self._short(state):
             if len(state.margins) != 2:
@@ -363,10 +381,16 @@ class NocFt(Noc):
             return self._short_step(state, dt)
         rest = state.rest
         coef = self._coef_array[state.parity]
-        status, h, m, rest, any_rest, left, right, marg, speed = F.ft_substep(
-            state.h, state.m, state.parity, self._no_rest if rest is None else rest, rest is not None,
-            state.margins, len(state.margins), state.t, coef, self._iopt, self._fopt, self._fto,
-            self._ftf, dt)
+        rest_in = self._no_rest if rest is None else rest
+        if self._k3 is not None:
+            status, h, m, rest, any_rest, left, right, marg, speed = self._F3.ft_substep3(
+                state.h, state.m, state.parity, rest_in, rest is not None, state.margins,
+                len(state.margins), state.t, coef, self._coef3[state.parity], self._iopt3,
+                self._fopt3, self._fto, self._ftf, dt)
+        else:
+            status, h, m, rest, any_rest, left, right, marg, speed = F.ft_substep(
+                state.h, state.m, state.parity, rest_in, rest is not None, state.margins,
+                len(state.margins), state.t, coef, self._iopt, self._fopt, self._fto, self._ftf, dt)
         if status == F.REJECT:
             raise StepRejected(0.9 * CFL_LIMIT * self.dx / speed,
                                f"margin Courant number {speed * dt / self.dx:.3f} > {CFL_LIMIT}")

@@ -1,0 +1,220 @@
+"""The compiled noc-ft step with the third-order interior (``solver.order = 3``).
+
+The same tracking update as `avaflow1d.solvers.ft_kernels` around the third-order
+staggered step of `avaflow1d.solvers.kernels3` (docs/third_order.md): the margin
+cells' quadratics are put in place before the predictor, the predicted point values
+at the margin cells are zeroed, the contents of the two new cells at each margin
+come from the margin partition, and after the corrector every margin's two new
+cells are updated by `ft_kernels` with the Simpson fluxes of the interior at its
+inner node (docs/front_tracking.md, "Third order").
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from . import ft_kernels as F
+from . import kernels as K
+from . import kernels3 as K3
+
+__all__ = ["ft_substep3", "ft_step3"]
+
+
+@njit(cache=True)
+def _one_sided(rc, f, i1, s, w1, w2, w3, room):
+    """The quadratic of the cell next to a margin cell from its own and its two inner
+    neighbours' averages (exact for a quadratic profile); linear or constant with
+    fewer cells behind it."""
+    if room >= 2:
+        c2 = 0.5 * (w1 - 2.0 * w2 + w3)
+        rc[f, 2, i1] = c2
+        rc[f, 1, i1] = s * 0.5 * (3.0 * w1 - 4.0 * w2 + w3)
+        rc[f, 0, i1] = w1 - c2 / 12.0
+    elif room == 1:
+        rc[f, 0, i1], rc[f, 1, i1], rc[f, 2, i1] = w1, s * (w1 - w2), 0.0
+    else:
+        rc[f, 0, i1], rc[f, 1, i1], rc[f, 2, i1] = w1, 0.0, 0.0
+
+
+@njit(cache=True)
+def _margin_quadratics(rc, hh, mm, mf, other, nm, h_dry, rest, has_rest):
+    """Margin cells (their average, no slope: the tracking update describes them), the
+    empty cell beyond, and the one-sided quadratics of the cells next to them, kept
+    >= 0 in h (scaled about the average, as the interior's) with u tied to h there."""
+    L = rc.shape[2]
+    for k in range(nm):
+        mg = F._mg(mf, k)
+        s, P = mg.sigma, mg.P
+        for f in range(2):
+            rc[f, 0, P] = hh[P] if f == 0 else mm[P]
+            rc[f, 1, P] = 0.0
+            rc[f, 2, P] = 0.0
+            if 0 <= P + s < L:
+                rc[f, 0, P + s], rc[f, 1, P + s], rc[f, 2, P + s] = 0.0, 0.0, 0.0
+        i1 = P - s
+        if not (0 < i1 < L - 1) or s * (i1 - other[k]) <= 0:
+            continue
+        room = min(s * (i1 - other[k]) - 1, 2)
+        i2, i3 = i1 - s, i1 - 2 * s
+        w2h = hh[i2] if room >= 1 else 0.0
+        w3h = hh[i3] if room >= 2 else 0.0
+        w2m = mm[i2] if room >= 1 else 0.0
+        w3m = mm[i3] if room >= 2 else 0.0
+        # A resting cell keeps the split it was made of (docs/rest.md), already in rc.
+        resting1 = has_rest and 0 <= i1 - 1 < len(rest) and not np.isnan(rest[i1 - 1])
+        resting2 = has_rest and 0 <= i2 - 1 < len(rest) and not np.isnan(rest[i2 - 1])
+        if not resting1:
+            _one_sided(rc, 0, i1, float(s), hh[i1], w2h, w3h, room)
+            _one_sided(rc, 1, i1, float(s), mm[i1], w2m, w3m, room)
+        if room >= 2 and s * (i2 - other[k]) > 1 and not resting2:
+            # The next cell's own stencil (i3, i2, i1) is smooth, but the smoothness
+            # switch of the WENO weights also reads the second difference at i1, which
+            # holds the margin cell: it would leave the optimal weights there.
+            for f in range(2):
+                w = hh if f == 0 else mm
+                c2 = 0.5 * (w[i2 + 1] - 2.0 * w[i2] + w[i2 - 1])
+                rc[f, 2, i2] = c2
+                rc[f, 1, i2] = 0.5 * (w[i2 + 1] - w[i2 - 1])
+                rc[f, 0, i2] = w[i2] - c2 / 12.0
+        if not resting1:
+            _keep_positive(rc, i1, hh[i1], mm[i1], h_dry)
+        if room >= 2 and s * (i2 - other[k]) > 1 and not resting2:
+            _keep_positive(rc, i2, hh[i2], mm[i2], h_dry)
+
+
+@njit(cache=True)
+def _keep_positive(rc, i, hb, mb, h_dry):
+    """A thin cell's quadratics: h >= 0 in the cell (Zhang-Shu scaling about the
+    average, as the interior's), and m = u h with the cell's mean velocity u, so that
+    point velocities stay bounded; a dry cell is constant."""
+    if hb <= h_dry:
+        for f in range(2):
+            rc[f, 0, i] = hb if f == 0 else mb
+            rc[f, 1, i] = 0.0
+            rc[f, 2, i] = 0.0
+        return
+    lo = K3._minimum(rc[0, 0, i], rc[0, 1, i], rc[0, 2, i])
+    if lo < 0.0 or rc[0, 0, i] < 0.5 * hb:
+        theta = 1.0 if lo >= 0.0 else hb / (hb - lo) * (1.0 - 1e-12)
+        rc[0, 0, i] = hb + theta * (rc[0, 0, i] - hb)
+        rc[0, 1, i] *= theta
+        rc[0, 2, i] *= theta
+        u = mb / hb
+        for c in range(3):
+            rc[1, c, i] = u * rc[0, c, i]
+
+
+@njit(cache=True)
+def ft_substep3(h, m, parity, rest, has_rest, marg, nm, t, coef, coef3, iopt, fopt, fto, ftf, dt):
+    """One elementary third-order noc-ft step; arguments and results as
+    `ft_kernels.ft_substep`, with ``coef3``, ``iopt``, ``fopt`` those of `kernels3`."""
+    dx, h_dry = fopt[K.FOPT_DX], fopt[K.FOPT_H_DRY]
+    lam_cfl = fopt[K.FOPT_CFL_LIMIT]
+    has_resist = iopt[K.IOPT_RESIST] != 0
+    has_u2 = iopt[K.IOPT_U2] != 0
+    switching = iopt[K.IOPT_SWITCHING] != 0
+    W = ftf[F.FTF_RIEMANN]
+    x_min = ftf[F.FTF_XMIN]
+    n = len(h)
+    L = n + 2
+    x0 = x_min - (0.5 + 0.5 * parity) * dx
+    marg_new = marg.copy()
+    hp, mp = K.pad(h, m, parity, iopt, fopt)
+    hh = hp[1:L + 1]
+    mm = mp[1:L + 1]
+    P, d, other = F._layout(marg, nm, x0, dx, L)
+    status = F._room(marg, nm, P, other, L)
+    if status != F.OK:
+        return status, h, m, rest, has_rest, 0.0, 0.0, marg_new, 0.0
+    mf = F._fit_all(hh, mm, marg, nm, P, d, other, x0, dx, fto[F.FTI_VCELLS], h_dry)
+    rc = K3.reconstruct(hp, mp, parity, rest, has_rest, iopt, fopt)
+    _margin_quadratics(rc, hh, mm, mf, other, nm, h_dry, rest, has_rest)
+    beta, pv = K3.predict(rc, parity, coef3, iopt, fopt, dt)
+    for k in range(nm):        # fluxes at margin cells come from the tracking update only
+        for i in (P[k], P[k] + int(marg[k, F.MF_SIGMA])):
+            if 0 <= i < L:
+                for j in range(3):
+                    pv[j, 0, i] = 0.0
+                    pv[j, 1, i] = 0.0
+    first = 0 if parity == 0 else 1
+    count = L - 1 if parity == 0 else L - 3
+    content, m_content = K3.new_contents(rc, first, count)
+    # The slopes c1 give the half contents h/2 -+ c1/8 that the tracking update uses.
+    dh = rc[0, 1].copy()
+    dm = rc[1, 1].copy()
+    F._margin_contents(content, m_content, hh, mm, dh, dm, mf, nm, parity, count, fto)
+    h_new, m_new, fh, rest_new, any_rest, left, right = K3.correct(
+        rc, beta, pv, content, m_content, parity, coef3, iopt, fopt, dt)
+    hs = pv[1, 0].copy()
+    ms = pv[1, 1].copy()
+    held = F._held_nodes(mf, nm, mm, ms, m_new, parity)
+    if held.any():
+        # The corrector again with no momentum at those nodes (docs/rest.md, section 3).
+        pv2 = pv.copy()
+        for k in range(nm):
+            if held[k]:
+                mg = F._mg(mf, k)
+                for j in range(3):
+                    pv2[j, 1, mg.P - mg.sigma] = 0.0
+        h2, m2, fh2, r2, a2, l2, g2 = K3.correct(
+            rc, beta, pv2, content, m_content, parity, coef3, iopt, fopt, dt)
+        conv2, press2 = _simpson_node_fluxes(mf, nm, pv2, fh2, h_dry)
+        status, h3, m3, r3, a3, marg3, sp3, ok = F._finish(
+            mf, nm, marg, hh, mm, dh, dm, beta, hs, pv2[1, 1].copy(), fh2, conv2, press2, h2, m2, r2,
+            a2, parity, dt, t, coef, x0, dx, fto, ftf, rest, has_rest, has_resist, has_u2, h_dry,
+            lam_cfl, x_min, W, held, F._FLAGS[1], switching)
+        if status == F.OK and ok:
+            return F.OK, h3, m3, r3, a3, l2, g2, marg3, 0.0
+    conv, press = _simpson_node_fluxes(mf, nm, pv, fh, h_dry)
+    status, h_new, m_new, rest_new, any_rest, marg_new, speed, ok = F._finish(
+        mf, nm, marg, hh, mm, dh, dm, beta, hs, ms, fh, conv, press, h_new, m_new, rest_new,
+        any_rest, parity, dt, t, coef, x0, dx, fto, ftf, rest, has_rest, has_resist, has_u2, h_dry,
+        lam_cfl, x_min, W, held, F._FLAGS[0], switching)
+    return status, h_new, m_new, rest_new, any_rest, left, right, marg_new, speed
+
+
+@njit(cache=True)
+def _simpson_node_fluxes(mf, nm, pv, fh, h_dry):
+    """conv (m u) and press (h^2/2) at each margin's inner node: Simpson in time over the
+    predicted values, the convective part scaled as the draining limiter scaled fh."""
+    L = pv.shape[2]
+    conv = np.empty(L)
+    press = np.empty(L)
+    for k in range(nm):
+        mg = F._mg(mf, k)
+        i1 = mg.P - mg.sigma
+        if not (0 <= i1 < L):
+            continue
+        cv = pr = mass = 0.0
+        for j in range(3):
+            w = 4.0 / 6.0 if j == 1 else 1.0 / 6.0
+            hj, mj = pv[j, 0, i1], pv[j, 1, i1]
+            cv += w * mj * K._velocity(hj, mj, h_dry)
+            pr += w * 0.5 * hj * hj
+            mass += w * mj
+        conv[i1] = cv * (fh[i1] / mass if mass != 0.0 else 1.0)
+        press[i1] = pr
+    return conv, press
+
+
+@njit(cache=True)
+def ft_step3(h, m, rest, has_rest, marg, nm, t, coef0, coef1, c30, c31, iopt, fopt, fto, ftf, dt):
+    """The pair of third-order substeps of one noc-ft step (as `ft_kernels.ft_step`)."""
+    half = 0.5 * dt
+    even, odd = np.int64(0), np.int64(1)
+    st, h1, m1, r1, a1, l1, g1, mg1, sp = ft_substep3(h, m, even, rest, has_rest, marg, nm, t, coef0,
+                                                      c30, iopt, fopt, fto, ftf, half)
+    if st != F.OK:
+        return st, h, m, rest, has_rest, 0.0, 0.0, marg, sp, 0
+    speed = K.max_speed(h1, m1, coef1, iopt[K.IOPT_SWITCHING] != 0, fopt[K.FOPT_H_DRY])
+    for k in range(nm):
+        speed = max(speed, abs(mg1[k, F.MF_U]))
+    if half * speed / fopt[K.FOPT_DX] > fopt[K.FOPT_CFL_LIMIT]:
+        return F.REJECT, h1, m1, r1, a1, l1, g1, mg1, speed, 1
+    st, h2, m2, r2, a2, l2, g2, mg2, sp = ft_substep3(h1, m1, odd, r1, a1, mg1, nm, t + half, coef1,
+                                                      c31, iopt, fopt, fto, ftf, half)
+    if st != F.OK:
+        return st, h1, m1, r1, a1, l1, g1, mg1, sp, 1
+    left, right = K.no_entry(h2, m2, r2, l1 + l2, g1 + g2, iopt, fopt)
+    return F.OK, h2, m2, r2, a2, left, right, mg2, 0.0, 2
