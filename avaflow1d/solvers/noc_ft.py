@@ -146,6 +146,8 @@ class NocFt(Noc):
         self._iopt_captured[self._k.IOPT_CUTOFF] = 1
         self._fopt[self._k.FOPT_H_MIN] = self.h_min
         self._initial_margins, self._untracked = self._release_margins()
+        #: A body may leave a wall at any step (`_separations`): look at every step.
+        self._walls = "wall" in (problem.left, problem.right)
         self._events = []
         self._reported = False
 
@@ -252,9 +254,8 @@ class NocFt(Noc):
 
     def _max_speed(self, state):
         speed = super()._max_speed(state)
-        marg = state.margins
-        if len(marg):
-            speed = max(speed, float(np.abs(marg[:, self._F.MF_U]).max()))
+        for u in state.margins[:, 2].tolist():    # MF_U
+            speed = max(speed, abs(u))
         return speed
 
     def observe(self, state):
@@ -274,8 +275,8 @@ class NocFt(Noc):
 
     def check(self, state, t):
         super().check(state, t)
-        for row in state.margins:
-            if not math.isfinite(row[self._F.MF_X]):
+        for x in state.margins[:, 1].tolist():   # MF_X
+            if not math.isfinite(x):
                 raise SimulationFailed(f"a margin position is not finite at t = {t:.6g}", time=t)
 
     # -- the step --------------------------------------------------------------------
@@ -314,26 +315,24 @@ class NocFt(Noc):
     def _quiet_step(self, new, before):
         """True when nothing can have changed the margins' topology in this step
         (the usual case: a few comparisons instead of `_topology`)."""
-        F, p, dx = self._F, self.problem, self.dx
+        p, dx = self.problem, self.dx
         marg = new.margins
-        if len(marg) != len(before):
+        if len(marg) != len(before) or self._walls:
             return False
-        x, s, u = marg[:, F.MF_X], marg[:, F.MF_SIGMA], marg[:, F.MF_U]
-        if x.min() < p.x_min + dx or x.max() > p.x_max - dx:
-            return False                          # in a boundary cell (`_topology`)
-        for j in range(len(marg)):
-            if u[j] == 0.0 and s[j] * (x[j] - before[j, F.MF_X]) < 0.0:
+        # Plain Python on the few rows (numpy's reductions cost more on arrays this small).
+        rows = marg.tolist()                      # rows of (sigma, x, u, ...)
+        old_x = before[:, 1].tolist()
+        lo, hi = p.x_min + dx, p.x_max - dx
+        gap = 2 * (_ROOM + 1) * dx
+        for j, (s, x, u) in enumerate(r[:3] for r in rows):
+            if x < lo or x > hi:
+                return False                      # in a boundary cell (`_topology`)
+            if u == 0.0 and s * (x - old_x[j]) < 0.0:
                 return False                      # an edge sliding back (`_merge_empty_resting`)
-            if j + 1 < len(marg) and s[j] > 0 > s[j + 1] and x[j + 1] - x[j] < 2 * (_ROOM + 1) * dx:
+            if j + 1 < len(rows) and s > 0 > rows[j + 1][0] and rows[j + 1][1] - x < gap:
                 return False                      # two bodies close
-        return not self._wall_candidate(marg)
+        return True
 
-    def _wall_candidate(self, marg):
-        """A body touches a wall, so it may leave it (`_separations`)."""
-        F, p = self._F, self.problem
-        left = p.left == "wall" and (len(marg) == 0 or marg[0, F.MF_SIGMA] > 0)
-        right = p.right == "wall" and (len(marg) == 0 or marg[-1, F.MF_SIGMA] < 0)
-        return left or right
 
     def _captured_step(self, state, dt):
         """A step without any margin: `noc` with its cut-off vacuum."""
