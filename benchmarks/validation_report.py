@@ -110,7 +110,7 @@ def main(argv=None):
         f"Generated {dt.date.today().isoformat()} by `python benchmarks/validation_report.py` "
         f"(avaflow1d {avaflow1d.__version__}); every figure comes from a run made by that command.",
         "",
-        "## Table I: the parabolic cap (SPEC 2.2), noc-ft",
+        "## Table I: the parabolic cap (docs/theory.md), noc-ft",
         "", "```text", _script("table1.py"), "```", "",
         "## Table I: the Lagrangian columns",
         "", "```text", _script("table1_lagrangian.py"), "```", "",

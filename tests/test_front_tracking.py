@@ -169,7 +169,7 @@ def test_pile_against_an_upslope_wall_gets_a_tail_when_it_leaves_the_wall():
 RECONSTRUCTIONS = ["minmod", "mc", "vanleer", "superbee", "central", "weno2", "weno3", "central3"]
 #: With the default margin_band = 0 these limiters put a margin of the 100-cell cap
 #: more than a cell off at t = 8: minmod's tail +2.52 dx, superbee's front -2.36 dx
-#: and tail -6.05 dx (docs/front_tracking.md, "Every reconstruction").
+#: and tail -6.05 dx (docs/front_tracking.md §6).
 COARSE_OFF = {"minmod", "superbee"}
 
 

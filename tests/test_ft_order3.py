@@ -1,6 +1,6 @@
 """noc-ft at third order (solver.order = 3): Table I, a second cap, rest, mass.
 
-docs/front_tracking.md, "Third order"; the interior is docs/third_order.md's.
+docs/front_tracking.md §9; the interior is docs/third_order.md's.
 """
 
 import math

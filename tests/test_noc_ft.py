@@ -1,4 +1,4 @@
-"""NOC with front tracking (SPEC 5): Table I, the quadrature lemma and the hard cases."""
+"""NOC with front tracking (docs/front_tracking.md): Table I, the quadrature lemma and the hard cases."""
 
 import math
 
@@ -56,7 +56,7 @@ def test_table1_order_and_accuracy(table1):
 
 
 def test_table1_centre_value_measure_is_reported(table1):
-    """E against centre values carries the 1/(2N^2)-type gap of SPEC 2.2 on top."""
+    """E against centre values adds the O(dx^2) gap between centre values and cell averages."""
     for cells, (_, _, e) in table1.items():
         assert np.all(np.isfinite(e)) and np.all(e[:, 1] > 0)
     e400 = table1[400][2]

@@ -458,7 +458,7 @@ def _margin_slopes(hh, mm, dh, dm, ch, cm, quadratic, mf, other, nm, recon, fto,
                 cm[i1] = 0.0
             if band_ok[k] and (banded or (recon == _WENO3 and mg.kind == KIND_FAN)):
                 # Limited slopes flatten or square the smooth profile behind a margin
-                # (docs/front_tracking.md, "Every reconstruction"): MC there.
+                # (docs/front_tracking.md §6): MC there.
                 for j in range(2, 2 + band):
                     i = Pk - j * s
                     if not (0 < i < L - 1) or s * (i - other[k]) <= 2:
@@ -596,7 +596,7 @@ def ft_substep(h, m, parity, rest, has_rest, marg, nm, t, coef, iopt, fopt, fto,
     mf = _fit_all(hh, mm, marg, nm, P, d, other, x0, dx, fto[FTI_VCELLS], h_dry)
     # The MC band only behind margins of bodies that spread with both ends moving: a
     # body one of whose margins has stopped is depositing, and its reconstruction
-    # stays the interior's (docs/front_tracking.md, "Every reconstruction").
+    # stays the interior's (docs/front_tracking.md §6).
     band_ok = np.zeros(nm, np.bool_)
     for k in range(nm):
         mg = _mg(mf, k)

@@ -6,7 +6,7 @@ cells' quadratics are put in place before the predictor, the predicted point val
 at the margin cells are zeroed, the contents of the two new cells at each margin
 come from the margin partition, and after the corrector every margin's two new
 cells are updated by `ft_kernels` with the Simpson fluxes of the interior at its
-inner node (docs/front_tracking.md, "Third order").
+inner node (docs/front_tracking.md §9).
 """
 
 from __future__ import annotations
