@@ -124,9 +124,9 @@ class NocFt(Noc):
 
         self._F = F
         if self._k3 is not None:
-            from . import ft_kernels3
+            from .ft_kernels import order3
 
-            self._F3 = ft_kernels3
+            self._F3 = order3
         o = self.options
         self.h_min = 1e-4 * problem.h_scale     # captured sides only (no margin left)
         fto = np.zeros(F.FTI_SIZE, np.int64)
@@ -281,7 +281,7 @@ class NocFt(Noc):
 
     # -- the step --------------------------------------------------------------------
     def step(self, state, dt):
-        F, k = self._F, self._k
+        F = self._F
         marg = state.margins
         nm = len(marg)
         if nm == 0:

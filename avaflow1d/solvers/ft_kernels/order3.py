@@ -1,11 +1,11 @@
 """The compiled noc-ft step with the third-order interior (``solver.order = 3``).
 
-The same tracking update as `avaflow1d.solvers.ft_kernels` around the third-order
+The same tracking update as the order-2 step (`step`) around the third-order
 staggered step of `avaflow1d.solvers.kernels3` (docs/third_order.md): the margin
 cells' quadratics are put in place before the predictor, the predicted point values
 at the margin cells are zeroed, the contents of the two new cells at each margin
 come from the margin partition, and after the corrector every margin's two new
-cells are updated by `ft_kernels` with the Simpson fluxes of the interior at its
+cells are updated by `finish` with the Simpson fluxes of the interior at its
 inner node (docs/front_tracking.md §9).
 """
 
@@ -14,9 +14,11 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from . import ft_kernels as F
-from . import kernels as K
-from . import kernels3 as K3
+from .. import kernels as K
+from .. import kernels3 as K3
+from .finish import _finish, _held_nodes, _margin_contents
+from .fits import _fit_all, _layout, _mg, _room
+from .table import _FLAGS, FTF_RIEMANN, FTF_XMIN, FTI_VCELLS, MF_SIGMA, MF_U, OK, REJECT
 
 __all__ = ["ft_substep3", "ft_step3"]
 
@@ -44,7 +46,7 @@ def _margin_quadratics(rc, hh, mm, mf, other, nm, h_dry, rest, has_rest):
     >= 0 in h (scaled about the average, as the interior's) with u tied to h there."""
     L = rc.shape[2]
     for k in range(nm):
-        mg = F._mg(mf, k)
+        mg = _mg(mf, k)
         s, P = mg.sigma, mg.P
         for f in range(2):
             rc[f, 0, P] = hh[P] if f == 0 else mm[P]
@@ -114,8 +116,8 @@ def ft_substep3(h, m, parity, rest, has_rest, marg, nm, t, coef, coef3, iopt, fo
     has_resist = iopt[K.IOPT_RESIST] != 0
     has_u2 = iopt[K.IOPT_U2] != 0
     switching = iopt[K.IOPT_SWITCHING] != 0
-    W = ftf[F.FTF_RIEMANN]
-    x_min = ftf[F.FTF_XMIN]
+    W = ftf[FTF_RIEMANN]
+    x_min = ftf[FTF_XMIN]
     n = len(h)
     L = n + 2
     x0 = x_min - (0.5 + 0.5 * parity) * dx
@@ -123,16 +125,16 @@ def ft_substep3(h, m, parity, rest, has_rest, marg, nm, t, coef, coef3, iopt, fo
     hp, mp = K.pad(h, m, parity, iopt, fopt)
     hh = hp[1:L + 1]
     mm = mp[1:L + 1]
-    P, d, other = F._layout(marg, nm, x0, dx, L)
-    status = F._room(marg, nm, P, other, L)
-    if status != F.OK:
+    P, d, other = _layout(marg, nm, x0, dx, L)
+    status = _room(marg, nm, P, other, L)
+    if status != OK:
         return status, h, m, rest, has_rest, 0.0, 0.0, marg_new, 0.0
-    mf = F._fit_all(hh, mm, marg, nm, P, d, other, x0, dx, fto[F.FTI_VCELLS], h_dry)
+    mf = _fit_all(hh, mm, marg, nm, P, d, other, x0, dx, fto[FTI_VCELLS], h_dry)
     rc = K3.reconstruct(hp, mp, parity, rest, has_rest, iopt, fopt)
     _margin_quadratics(rc, hh, mm, mf, other, nm, h_dry, rest, has_rest)
     beta, pv = K3.predict(rc, parity, coef3, iopt, fopt, dt)
     for k in range(nm):        # fluxes at margin cells come from the tracking update only
-        for i in (P[k], P[k] + int(marg[k, F.MF_SIGMA])):
+        for i in (P[k], P[k] + int(marg[k, MF_SIGMA])):
             if 0 <= i < L:
                 for j in range(3):
                     pv[j, 0, i] = 0.0
@@ -143,34 +145,34 @@ def ft_substep3(h, m, parity, rest, has_rest, marg, nm, t, coef, coef3, iopt, fo
     # The slopes c1 give the half contents h/2 -+ c1/8 that the tracking update uses.
     dh = rc[0, 1].copy()
     dm = rc[1, 1].copy()
-    F._margin_contents(content, m_content, hh, mm, dh, dm, mf, nm, parity, count, fto)
+    _margin_contents(content, m_content, hh, mm, dh, dm, mf, nm, parity, count, fto)
     h_new, m_new, fh, rest_new, any_rest, left, right = K3.correct(
         rc, beta, pv, content, m_content, parity, coef3, iopt, fopt, dt)
     hs = pv[1, 0].copy()
     ms = pv[1, 1].copy()
-    held = F._held_nodes(mf, nm, mm, ms, m_new, parity)
+    held = _held_nodes(mf, nm, mm, ms, m_new, parity)
     if held.any():
         # The corrector again with no momentum at those nodes (docs/rest.md, section 3).
         pv2 = pv.copy()
         for k in range(nm):
             if held[k]:
-                mg = F._mg(mf, k)
+                mg = _mg(mf, k)
                 for j in range(3):
                     pv2[j, 1, mg.P - mg.sigma] = 0.0
         h2, m2, fh2, r2, a2, l2, g2 = K3.correct(
             rc, beta, pv2, content, m_content, parity, coef3, iopt, fopt, dt)
         conv2, press2 = _simpson_node_fluxes(mf, nm, pv2, fh2, h_dry)
-        status, h3, m3, r3, a3, marg3, sp3, ok = F._finish(
+        status, h3, m3, r3, a3, marg3, sp3, ok = _finish(
             mf, nm, marg, hh, mm, dh, dm, beta, hs, pv2[1, 1].copy(), fh2, conv2, press2, h2, m2, r2,
             a2, parity, dt, t, coef, x0, dx, fto, ftf, rest, has_rest, has_resist, has_u2, h_dry,
-            lam_cfl, x_min, W, held, F._FLAGS[1], switching)
-        if status == F.OK and ok:
-            return F.OK, h3, m3, r3, a3, l2, g2, marg3, 0.0
+            lam_cfl, x_min, W, held, _FLAGS[1], switching)
+        if status == OK and ok:
+            return OK, h3, m3, r3, a3, l2, g2, marg3, 0.0
     conv, press = _simpson_node_fluxes(mf, nm, pv, fh, h_dry)
-    status, h_new, m_new, rest_new, any_rest, marg_new, speed, ok = F._finish(
+    status, h_new, m_new, rest_new, any_rest, marg_new, speed, ok = _finish(
         mf, nm, marg, hh, mm, dh, dm, beta, hs, ms, fh, conv, press, h_new, m_new, rest_new,
         any_rest, parity, dt, t, coef, x0, dx, fto, ftf, rest, has_rest, has_resist, has_u2, h_dry,
-        lam_cfl, x_min, W, held, F._FLAGS[0], switching)
+        lam_cfl, x_min, W, held, _FLAGS[0], switching)
     return status, h_new, m_new, rest_new, any_rest, left, right, marg_new, speed
 
 
@@ -182,7 +184,7 @@ def _simpson_node_fluxes(mf, nm, pv, fh, h_dry):
     conv = np.empty(L)
     press = np.empty(L)
     for k in range(nm):
-        mg = F._mg(mf, k)
+        mg = _mg(mf, k)
         i1 = mg.P - mg.sigma
         if not (0 <= i1 < L):
             continue
@@ -205,16 +207,16 @@ def ft_step3(h, m, rest, has_rest, marg, nm, t, coef0, coef1, c30, c31, iopt, fo
     even, odd = np.int64(0), np.int64(1)
     st, h1, m1, r1, a1, l1, g1, mg1, sp = ft_substep3(h, m, even, rest, has_rest, marg, nm, t, coef0,
                                                       c30, iopt, fopt, fto, ftf, half)
-    if st != F.OK:
+    if st != OK:
         return st, h, m, rest, has_rest, 0.0, 0.0, marg, sp, 0
     speed = K.max_speed(h1, m1, coef1, iopt[K.IOPT_SWITCHING] != 0, fopt[K.FOPT_H_DRY])
     for k in range(nm):
-        speed = max(speed, abs(mg1[k, F.MF_U]))
+        speed = max(speed, abs(mg1[k, MF_U]))
     if half * speed / fopt[K.FOPT_DX] > fopt[K.FOPT_CFL_LIMIT]:
-        return F.REJECT, h1, m1, r1, a1, l1, g1, mg1, speed, 1
+        return REJECT, h1, m1, r1, a1, l1, g1, mg1, speed, 1
     st, h2, m2, r2, a2, l2, g2, mg2, sp = ft_substep3(h1, m1, odd, r1, a1, mg1, nm, t + half, coef1,
                                                       c31, iopt, fopt, fto, ftf, half)
-    if st != F.OK:
+    if st != OK:
         return st, h1, m1, r1, a1, l1, g1, mg1, sp, 1
     left, right = K.no_entry(h2, m2, r2, l1 + l2, g1 + g2, iopt, fopt)
-    return F.OK, h2, m2, r2, a2, left, right, mg2, 0.0, 2
+    return OK, h2, m2, r2, a2, left, right, mg2, 0.0, 2
