@@ -56,6 +56,19 @@ def _held_nodes(mf, nm, mm, ms, m_new, parity):
 
 
 @njit(cache=True)
+def _held_inner(mf, held):
+    """The padded indices of the inner nodes of the margins flagged in `held`."""
+    out = np.empty(int(held.sum()), np.int64)
+    n = 0
+    for k in range(len(held)):
+        if held[k]:
+            mg = _mg(mf, k)
+            out[n] = mg.P - mg.sigma
+            n += 1
+    return out
+
+
+@njit(cache=True)
 def _node_fluxes(mf, nm, fh, hs, ms, h_dry):
     """conv (m u) and press (h^2/2) at each margin's inner node, by the midpoint rule of
     the second-order predictor (read only there)."""

@@ -16,9 +16,10 @@ from numba import njit
 
 from .. import kernels as K
 from .. import kernels3 as K3
-from .finish import _finish, _held_nodes, _margin_contents
-from .fits import _fit_all, _layout, _mg, _room
-from .table import _FLAGS, FTF_RIEMANN, FTF_XMIN, FTI_VCELLS, MF_SIGMA, MF_U, OK, REJECT
+from .finish import _finish, _held_inner, _held_nodes, _margin_contents
+from .fits import _mg
+from .step import _frame, _midstep_speed, _scalars
+from .table import _FLAGS, MF_SIGMA, OK, REJECT
 
 __all__ = ["ft_substep3", "ft_step3"]
 
@@ -111,25 +112,12 @@ def _keep_positive(rc, i, hb, mb, h_dry):
 def ft_substep3(h, m, parity, rest, has_rest, marg, nm, t, coef, coef3, iopt, fopt, fto, ftf, dt):
     """One elementary third-order noc-ft step; arguments and results as
     `ft_kernels.ft_substep`, with ``coef3``, ``iopt``, ``fopt`` those of `kernels3`."""
-    dx, h_dry = fopt[K.FOPT_DX], fopt[K.FOPT_H_DRY]
-    lam_cfl = fopt[K.FOPT_CFL_LIMIT]
-    has_resist = iopt[K.IOPT_RESIST] != 0
-    has_u2 = iopt[K.IOPT_U2] != 0
-    switching = iopt[K.IOPT_SWITCHING] != 0
-    W = ftf[FTF_RIEMANN]
-    x_min = ftf[FTF_XMIN]
-    n = len(h)
-    L = n + 2
-    x0 = x_min - (0.5 + 0.5 * parity) * dx
-    marg_new = marg.copy()
-    hp, mp = K.pad(h, m, parity, iopt, fopt)
+    dx, h_dry, lam_cfl, has_resist, has_u2, switching, W, x_min = _scalars(iopt, fopt, ftf)
+    status, L, x0, hp, mp, P, d, other, mf = _frame(h, m, parity, marg, nm, iopt, fopt, fto, ftf)
+    if status != OK:
+        return status, h, m, rest, has_rest, 0.0, 0.0, marg.copy(), 0.0
     hh = hp[1:L + 1]
     mm = mp[1:L + 1]
-    P, d, other = _layout(marg, nm, x0, dx, L)
-    status = _room(marg, nm, P, other, L)
-    if status != OK:
-        return status, h, m, rest, has_rest, 0.0, 0.0, marg_new, 0.0
-    mf = _fit_all(hh, mm, marg, nm, P, d, other, x0, dx, fto[FTI_VCELLS], h_dry)
     rc = K3.reconstruct(hp, mp, parity, rest, has_rest, iopt, fopt)
     _margin_quadratics(rc, hh, mm, mf, other, nm, h_dry, rest, has_rest)
     beta, pv = K3.predict(rc, parity, coef3, iopt, fopt, dt)
@@ -154,11 +142,8 @@ def ft_substep3(h, m, parity, rest, has_rest, marg, nm, t, coef, coef3, iopt, fo
     if held.any():
         # The corrector again with no momentum at those nodes (docs/rest.md, section 3).
         pv2 = pv.copy()
-        for k in range(nm):
-            if held[k]:
-                mg = _mg(mf, k)
-                for j in range(3):
-                    pv2[j, 1, mg.P - mg.sigma] = 0.0
+        for i in _held_inner(mf, held):
+            pv2[:, 1, i] = 0.0
         h2, m2, fh2, r2, a2, l2, g2 = K3.correct(
             rc, beta, pv2, content, m_content, parity, coef3, iopt, fopt, dt)
         conv2, press2 = _simpson_node_fluxes(mf, nm, pv2, fh2, h_dry)
@@ -204,19 +189,20 @@ def _simpson_node_fluxes(mf, nm, pv, fh, h_dry):
 def ft_step3(h, m, rest, has_rest, marg, nm, t, coef0, coef1, c30, c31, iopt, fopt, fto, ftf, dt):
     """The pair of third-order substeps of one noc-ft step (as `ft_kernels.ft_step`)."""
     half = 0.5 * dt
-    even, odd = np.int64(0), np.int64(1)
-    st, h1, m1, r1, a1, l1, g1, mg1, sp = ft_substep3(h, m, even, rest, has_rest, marg, nm, t, coef0,
-                                                      c30, iopt, fopt, fto, ftf, half)
-    if st != OK:
-        return st, h, m, rest, has_rest, 0.0, 0.0, marg, sp, 0
-    speed = K.max_speed(h1, m1, coef1, iopt[K.IOPT_SWITCHING] != 0, fopt[K.FOPT_H_DRY])
-    for k in range(nm):
-        speed = max(speed, abs(mg1[k, MF_U]))
-    if half * speed / fopt[K.FOPT_DX] > fopt[K.FOPT_CFL_LIMIT]:
-        return REJECT, h1, m1, r1, a1, l1, g1, mg1, speed, 1
-    st, h2, m2, r2, a2, l2, g2, mg2, sp = ft_substep3(h1, m1, odd, r1, a1, mg1, nm, t + half, coef1,
-                                                      c31, iopt, fopt, fto, ftf, half)
-    if st != OK:
-        return st, h1, m1, r1, a1, l1, g1, mg1, sp, 1
-    left, right = K.no_entry(h2, m2, r2, l1 + l2, g1 + g2, iopt, fopt)
-    return OK, h2, m2, r2, a2, left, right, mg2, 0.0, 2
+    left = right = 0.0
+    for sub in range(2):
+        first = sub == 0
+        st, h1, m1, r1, a1, l1, g1, mg1, sp = ft_substep3(
+            h, m, np.int64(sub), rest, has_rest, marg, nm, t + sub * half, coef0 if first else coef1,
+            c30 if first else c31, iopt, fopt, fto, ftf, half)
+        if st != OK:
+            return st, h, m, rest, has_rest, left, right, marg, sp, sub
+        h, m, rest, has_rest, marg = h1, m1, r1, a1, mg1
+        left += l1
+        right += g1
+        if first:
+            speed = _midstep_speed(h, m, marg, nm, coef1, iopt, fopt)
+            if half * speed / fopt[K.FOPT_DX] > fopt[K.FOPT_CFL_LIMIT]:
+                return REJECT, h, m, rest, has_rest, left, right, marg, speed, 1
+    left, right = K.no_entry(h, m, rest, left, right, iopt, fopt)
+    return OK, h, m, rest, has_rest, left, right, marg, 0.0, 2

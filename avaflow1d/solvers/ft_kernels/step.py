@@ -7,12 +7,36 @@ import numpy as np
 from numba import njit
 
 from .. import kernels as K
-from .finish import _finish, _held_nodes, _margin_contents, _node_fluxes
+from .finish import _finish, _held_inner, _held_nodes, _margin_contents, _node_fluxes
 from .fits import _fit_all, _layout, _mg, _room
 from .slopes import _margin_slopes
 from .table import _FLAGS, FTF_RIEMANN, FTF_XMIN, FTI_VCELLS, MF_SIGMA, MF_U, OK, REJECT
 
 __all__ = ["ft_substep", "ft_step"]
+
+
+@njit(cache=True)
+def _scalars(iopt, fopt, ftf):
+    """(dx, h_dry, Courant limit, has_resist, has_u2, switching, riemann_cells, x_min)."""
+    return (fopt[K.FOPT_DX], fopt[K.FOPT_H_DRY], fopt[K.FOPT_CFL_LIMIT], iopt[K.IOPT_RESIST] != 0,
+            iopt[K.IOPT_U2] != 0, iopt[K.IOPT_SWITCHING] != 0, ftf[FTF_RIEMANN], ftf[FTF_XMIN])
+
+
+@njit(cache=True)
+def _frame(h, m, parity, marg, nm, iopt, fopt, fto, ftf):
+    """The padded state of a substep and its margins: (status, L, x0, hp, mp, P, d, other,
+    mf) with x0 the first padded centre and mf the fitted margins (`_fit_all`); status
+    `SHORT` or `ESCAPE` when the margins leave no room (`_room`), and then mf is empty."""
+    dx, h_dry, x_min = fopt[K.FOPT_DX], fopt[K.FOPT_H_DRY], ftf[FTF_XMIN]
+    L = len(h) + 2
+    x0 = x_min - (0.5 + 0.5 * parity) * dx
+    hp, mp = K.pad(h, m, parity, iopt, fopt)
+    P, d, other = _layout(marg, nm, x0, dx, L)
+    status = _room(marg, nm, P, other, L)
+    if status != OK:
+        return status, L, x0, hp, mp, P, d, other, np.empty(0)
+    mf = _fit_all(hp[1:L + 1], mp[1:L + 1], marg, nm, P, d, other, x0, dx, fto[FTI_VCELLS], h_dry)
+    return status, L, x0, hp, mp, P, d, other, mf
 
 
 @njit(cache=True)
@@ -23,33 +47,20 @@ def ft_substep(h, m, parity, rest, has_rest, marg, nm, t, coef, iopt, fopt, fto,
     speed): `marg_new` holds the margins after the step (positions, velocities;
     the fan fields unchanged); `speed` is a margin speed when status is `REJECT`.
     """
-    dx, h_dry = fopt[K.FOPT_DX], fopt[K.FOPT_H_DRY]
-    lam_cfl = fopt[K.FOPT_CFL_LIMIT]
+    dx, h_dry, lam_cfl, has_resist, has_u2, switching, W, x_min = _scalars(iopt, fopt, ftf)
     recon = iopt[K.IOPT_RECON]
     eps = fopt[K.FOPT_WENO_EPS]
-    has_resist = iopt[K.IOPT_RESIST] != 0
-    has_u2 = iopt[K.IOPT_U2] != 0
-    switching = iopt[K.IOPT_SWITCHING] != 0
-    W = ftf[FTF_RIEMANN]
-    x_min = ftf[FTF_XMIN]
-    n = len(h)
-    L = n + 2
-    x0 = x_min - (0.5 + 0.5 * parity) * dx
-    marg_new = marg.copy()
-    hp, mp = K.pad(h, m, parity, iopt, fopt)
+    status, L, x0, hp, mp, P, d, other, mf = _frame(h, m, parity, marg, nm, iopt, fopt, fto, ftf)
+    if status != OK:
+        return status, h, m, rest, has_rest, 0.0, 0.0, marg.copy(), 0.0
+    hh = hp[1:L + 1]
+    mm = mp[1:L + 1]
     dh = np.empty(L)
     ch = np.empty(L)
     dm = np.empty(L)
     cm = np.empty(L)
     quadratic = K.reconstruct(hp, recon, eps, dh, ch)
     K.reconstruct(mp, recon, eps, dm, cm)
-    hh = hp[1:L + 1]
-    mm = mp[1:L + 1]
-    P, d, other = _layout(marg, nm, x0, dx, L)
-    status = _room(marg, nm, P, other, L)
-    if status != OK:
-        return status, h, m, rest, has_rest, 0.0, 0.0, marg_new, 0.0
-    mf = _fit_all(hh, mm, marg, nm, P, d, other, x0, dx, fto[FTI_VCELLS], h_dry)
     # The MC band only behind margins of bodies that spread with both ends moving: a
     # body one of whose margins has stopped is depositing, and its reconstruction
     # stays the interior's (docs/front_tracking.md §6).
@@ -83,10 +94,8 @@ def ft_substep(h, m, parity, rest, has_rest, marg, nm, t, coef, iopt, fopt, fto,
     held = _held_nodes(mf, nm, mm, ms, m_new, parity)
     if held.any():
         ms2 = ms.copy()
-        for k in range(nm):
-            if held[k]:
-                mg = _mg(mf, k)
-                ms2[mg.P - mg.sigma] = 0.0
+        for i in _held_inner(mf, held):
+            ms2[i] = 0.0
         h2, m2, fh2, r2, a2, l2, g2 = K.correct(
             hh, dh, dm, ch, cm, quadratic, beta, hs, ms2, content, m_content, parity, coef, iopt,
             fopt, dt)
@@ -107,6 +116,15 @@ def ft_substep(h, m, parity, rest, has_rest, marg, nm, t, coef, iopt, fopt, fto,
 
 
 @njit(cache=True)
+def _midstep_speed(h, m, marg, nm, coef, iopt, fopt):
+    """The largest wave or margin speed after the first substep (the second must obey it)."""
+    speed = K.max_speed(h, m, coef, iopt[K.IOPT_SWITCHING] != 0, fopt[K.FOPT_H_DRY])
+    for k in range(nm):
+        speed = max(speed, abs(marg[k, MF_U]))
+    return speed
+
+
+@njit(cache=True)
 def ft_step(h, m, rest, has_rest, marg, nm, t, coef0, coef1, iopt, fopt, fto, ftf, dt):
     """The pair of substeps of one noc-ft step of length dt (parity 0 to 0).
 
@@ -123,9 +141,7 @@ def ft_step(h, m, rest, has_rest, marg, nm, t, coef0, coef1, iopt, fopt, fto, ft
                                                      iopt, fopt, fto, ftf, half)
     if st != OK:
         return st, h, m, rest, has_rest, 0.0, 0.0, marg, sp, 0
-    speed = K.max_speed(h1, m1, coef1, iopt[K.IOPT_SWITCHING] != 0, fopt[K.FOPT_H_DRY])
-    for k in range(nm):
-        speed = max(speed, abs(mg1[k, MF_U]))
+    speed = _midstep_speed(h1, m1, mg1, nm, coef1, iopt, fopt)
     if half * speed / fopt[K.FOPT_DX] > fopt[K.FOPT_CFL_LIMIT]:
         return REJECT, h1, m1, r1, a1, l1, g1, mg1, speed, 1
     st, h2, m2, r2, a2, l2, g2, mg2, sp = ft_substep(h1, m1, odd, r1, a1, mg1, nm, t + half, coef1,
