@@ -10,7 +10,7 @@ from avaflow1d.cli import main
 from avaflow1d.errors import SceneError, SimulationFailed
 from avaflow1d.scene import load_scene_dict
 from avaflow1d.solvers import solvers
-from conftest import CAP, PHYSICAL, SHOCK, scene_doc
+from scenes import CAP, PHYSICAL, SHOCK, scene_doc
 
 #: A cap sliding down 35 degrees into a downslope wall 100 m beyond it.
 INTO_A_WALL = scene_doc(PHYSICAL, domain__x_max="300 m", domain__cells=60, release__centre="200 m",

@@ -12,7 +12,7 @@ import avaflow1d
 from avaflow1d.errors import SimulationFailed
 from avaflow1d.scene import load_scene, load_scene_dict
 from avaflow1d.solvers import Problem, get_solver
-from conftest import CONFIGS, PHYSICAL, scene_doc
+from scenes import CONFIGS, PHYSICAL, scene_doc
 
 RECONSTRUCTIONS = ("minmod", "mc", "vanleer", "superbee", "central", "weno2", "weno3", "central3")
 

@@ -11,7 +11,7 @@ from avaflow1d.output.attrs import LEGACY_TIME_UNITS, TIME_UNITS
 from avaflow1d.output.io import write_netcdf
 from avaflow1d.output.table import annotate_table
 from avaflow1d.scene import load_scene_dict
-from conftest import CAP, PHYSICAL, SHOCK, map_profile, scene_doc
+from scenes import CAP, PHYSICAL, SHOCK, map_profile, scene_doc
 
 pytest.importorskip("compliance_checker")
 

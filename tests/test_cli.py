@@ -9,7 +9,7 @@ import xarray as xr
 
 from avaflow1d.cli import main
 from avaflow1d.solvers.noc import Noc
-from conftest import CAP, CONFIGS, scene_doc
+from scenes import CAP, CONFIGS, scene_doc
 
 
 def test_run_writes_netcdf_and_plot(tmp_path, capsys):

@@ -13,7 +13,7 @@ from avaflow1d.exact import exact_solution
 from avaflow1d.output.io import write_netcdf
 from avaflow1d.scene import load_scene_dict
 from avaflow1d.solvers import solvers
-from conftest import CAP, SHOCK, scene_doc
+from scenes import CAP, SHOCK, scene_doc
 
 TIMES = [0.0, 1.0, 2.0]
 

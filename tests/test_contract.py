@@ -8,7 +8,7 @@ import pytest
 import avaflow1d
 from avaflow1d.scene import load_scene_dict
 from avaflow1d.solvers import solvers
-from conftest import CAP, scene_doc
+from scenes import CAP, scene_doc
 
 TIMES = [0.0, 0.5, 1.25, 3.0]
 COMMON = ["h", "m", "u", "x_front", "x_tail", "mass", "mass_inflow_left", "mass_inflow_right",

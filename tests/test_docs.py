@@ -9,7 +9,7 @@ import pytest
 
 from avaflow1d.cli import main
 from avaflow1d.scene.reference import scene_reference
-from conftest import ROOT
+from scenes import ROOT
 
 DOCS = [ROOT / "README.md"] + sorted((ROOT / "docs").glob("*.md"))
 FENCE = re.compile(r"^```(\w*)\n(.*?)^```", re.S | re.M)

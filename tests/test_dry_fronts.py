@@ -14,7 +14,7 @@ from scipy.optimize import brentq
 import avaflow1d
 from avaflow1d.exact import exact_solution
 from avaflow1d.scene import load_scene, load_scene_dict
-from conftest import CONFIGS
+from scenes import CONFIGS
 
 G = 9.81
 H0 = 10.0

@@ -9,7 +9,7 @@ from scipy.integrate import quad, solve_ivp
 from avaflow1d.exact import SimilarityCap, TravellingShock, exact_solution
 from avaflow1d.physics import earth_pressure_coefficients
 from avaflow1d.scene import load_scene
-from conftest import CONFIGS
+from scenes import CONFIGS
 
 
 def paper_cap():

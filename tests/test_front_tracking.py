@@ -16,7 +16,7 @@ import pytest
 import avaflow1d
 from avaflow1d.exact import exact_solution
 from avaflow1d.scene import load_scene_dict
-from conftest import CAP, scene_doc
+from scenes import CAP, scene_doc
 
 G = 9.81
 H0 = 10.0

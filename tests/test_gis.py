@@ -16,7 +16,7 @@ from avaflow1d.output.io import write_netcdf
 from avaflow1d.output.peaks import Peaks, arrival_threshold
 from avaflow1d.scene import load_scene_dict
 from avaflow1d.solvers import Problem, get_solver, solvers
-from conftest import CAP, PHYSICAL, map_profile, scene_doc, to_toml
+from scenes import CAP, PHYSICAL, map_profile, scene_doc, to_toml
 
 pytest.importorskip("rasterio")
 pytest.importorskip("pyogrio")

@@ -15,7 +15,7 @@ import avaflow1d
 from avaflow1d.errors import SimulationFailed
 from avaflow1d.scene import load_scene_dict
 from avaflow1d.solvers import solvers
-from conftest import CAP, scene_doc
+from scenes import CAP, scene_doc
 
 BACKENDS = sorted(solvers)
 

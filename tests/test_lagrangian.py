@@ -13,7 +13,7 @@ from avaflow1d.scene import load_scene, load_scene_dict
 from avaflow1d.solvers import Problem
 from avaflow1d.solvers.lagrangian import (Ends, Lagrangian, LagrangianState, kick, margin_slope,
                                           node_gradients, reconstruct, remap, remap_hermite)
-from conftest import CAP, CONFIGS, scene_doc
+from scenes import CAP, CONFIGS, scene_doc
 
 TABLE_TIMES = [1.0, 2.0, 4.0, 6.0, 8.0]
 #: The paper's Table I, Lagrangian columns (scale 1e-4; docs/lagrangian.md).
@@ -390,7 +390,7 @@ def test_dataset_writes_to_netcdf(tmp_path, table1):
 
 
 def test_walls_hold_the_end_boundaries():
-    from conftest import SHOCK
+    from scenes import SHOCK
 
     doc = scene_doc(SHOCK, boundaries__left="wall", boundaries__right="wall", release__left_h=1.0,
                     release__left_u=0.0, release__right_h=0.5, release__right_u=0.0,

@@ -10,7 +10,7 @@ from avaflow1d.errors import SimulationFailed
 from avaflow1d.exact import exact_solution
 from avaflow1d.scene import load_scene, load_scene_dict
 from avaflow1d.solvers.noc import Noc
-from conftest import CAP, CONFIGS, scene_doc
+from scenes import CAP, CONFIGS, scene_doc
 
 V = -0.50741585
 

@@ -12,7 +12,7 @@ from avaflow1d.solvers import Problem, get_solver
 from avaflow1d.solvers.margins import locate
 from avaflow1d.solvers.noc_ft import (NocFtState, centroid, classify, crossing, lemma_weight, margin_fit,
                                       margin_source_weights, wedge_fraction)
-from conftest import CAP, SHOCK, scene_doc
+from scenes import CAP, SHOCK, scene_doc
 
 TABLE_TIMES = [0.0, 1.0, 2.0, 4.0, 6.0, 8.0]
 

@@ -15,7 +15,7 @@ from avaflow1d.errors import OptionError
 from avaflow1d.scene import load_scene, load_scene_dict
 from avaflow1d.solvers import kernels3
 from avaflow1d.solvers.exact_margins import ExactMarginHarness
-from conftest import CAP, CONFIGS, scene_doc
+from scenes import CAP, CONFIGS, scene_doc
 from test_noc import V, shock_position
 from test_runout import TIMES as RUNOUT_TIMES, steepest_rise
 from test_scaling import H, L, T, U, dimensionless, physical

@@ -10,7 +10,7 @@ import xarray as xr
 import avaflow1d
 from avaflow1d.output.io import write_netcdf
 from avaflow1d.scene import load_scene, load_scene_dict
-from conftest import CAP, CONFIGS, scene_doc
+from scenes import CAP, CONFIGS, scene_doc
 
 
 @pytest.fixture(scope="module")

@@ -11,7 +11,7 @@ from avaflow1d.physics.curvature import Curvature
 from avaflow1d.physics.basal import BasalTopography
 from avaflow1d.physics.switching import EarthPressureSwitching
 from avaflow1d.scene import load_scene_dict
-from conftest import CAP, SHOCK, scene_doc
+from scenes import CAP, SHOCK, scene_doc
 
 
 def test_earth_pressure_check_values():

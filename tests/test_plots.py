@@ -12,7 +12,7 @@ from avaflow1d import plot
 from avaflow1d.cli import main
 from avaflow1d.output.io import write_netcdf
 from avaflow1d.scene import load_scene_dict
-from conftest import CAP, SHOCK, scene_doc, to_toml
+from scenes import CAP, SHOCK, scene_doc, to_toml
 
 PIL = pytest.importorskip("PIL.Image")
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import avaflow1d
-from conftest import CONFIGS
+from scenes import CONFIGS
 
 TIMES = [0.0, 3.0, 6.0, 9.0, 12.0, 15.0, 18.0, 21.0, 24.0, 27.0, 30.0, 45.0, 60.0]
 

@@ -9,7 +9,7 @@ import pytest
 from avaflow1d.cli import main
 from avaflow1d.errors import SceneError
 from avaflow1d.scene import load_scene, load_scene_dict
-from conftest import CAP, CONFIGS, SHOCK, scene_doc
+from scenes import CAP, CONFIGS, SHOCK, scene_doc
 
 PHYSICAL = {
     "scene": {"title": "physical cap", "units": "physical", "gravity": "9.81 m/s^2"},

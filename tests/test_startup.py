@@ -20,7 +20,7 @@ import xarray as xr
 import avaflow1d
 from avaflow1d.output.io import direct_writable, to_netcdf4, write_netcdf
 from avaflow1d.scene import load_scene_dict
-from conftest import CAP, CONFIGS, PHYSICAL, ROOT, SHOCK, map_profile, scene_doc
+from scenes import CAP, CONFIGS, PHYSICAL, ROOT, SHOCK, map_profile, scene_doc
 
 #: Modules `avaflow1d run` of a dimensionless scene must not load.  (numba
 #: imports scipy.linalg; with dask installed xarray imports dask.array for any

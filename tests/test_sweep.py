@@ -16,7 +16,7 @@ import avaflow1d
 from avaflow1d.cli import main
 from avaflow1d.errors import SceneError
 from avaflow1d.sweeps import expand_values, plan_sweep
-from conftest import CAP, scene_doc
+from scenes import CAP, scene_doc
 
 # Small and quick: 60 cells to t = 1.
 SMALL = scene_doc(CAP, domain__cells=60, output__times=[0.0, 0.5, 1.0])

@@ -8,7 +8,7 @@ from avaflow1d.exact import exact_solution
 from avaflow1d.scene import load_scene_dict
 from avaflow1d.solvers.reconstruct import (RECONSTRUCTIONS, WENO_EPS, half_contents, one_sided_quadratic,
                                            point_value, weno2, weno3_coefficients)
-from conftest import CAP, scene_doc
+from scenes import CAP, scene_doc
 
 
 def test_linear_data_are_reproduced():
