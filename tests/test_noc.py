@@ -129,17 +129,17 @@ def test_inflow_budget_of_a_film():
 
 
 def test_blow_up_stops_with_time_and_place(monkeypatch):
-    original = Noc._substep
+    original = Noc.step
 
     def broken(self, state, dt):
         new = original(self, state, dt)
-        if self._t_calls > 40:
+        if self._t_calls > 20:
             new.h[17] = np.nan
         self._t_calls += 1
         return new
 
     monkeypatch.setattr(Noc, "_t_calls", 0, raising=False)
-    monkeypatch.setattr(Noc, "_substep", broken)
+    monkeypatch.setattr(Noc, "step", broken)
     scene = load_scene_dict(scene_doc(CAP, output__times=[0.0, 0.1, 4.0]))
     with pytest.raises(SimulationFailed) as info:
         avaflow1d.run(scene)

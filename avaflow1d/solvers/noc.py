@@ -92,40 +92,6 @@ def margins_by_threshold(x, h, threshold, x_min, x_max):
     return float(tail), float(front)
 
 
-@dataclass(frozen=True)
-class _Stage:
-    """What the predictor of one substep hands to the corrector.
-
-    Arrays are on the padded cells 1 .. n+2 (index 0 and n+1 are ghosts): the
-    averages h, m, undivided slopes dh, dm, curvatures ch, cm (None if linear),
-    the predictor's beta and the predicted point values hs, ms at t + dt/2.
-    """
-
-    state: NocState
-    n: int
-    kinds: dict
-    coef: dict
-    h: np.ndarray
-    m: np.ndarray
-    dh: np.ndarray
-    dm: np.ndarray
-    ch: np.ndarray | None
-    cm: np.ndarray | None
-    beta: np.ndarray
-    hs: np.ndarray
-    ms: np.ndarray
-
-
-@dataclass(frozen=True)
-class _Fluxes:
-    """The corrector's mass flux fh at the padded centres (after the draining
-    limiter) and the predicted point values hs, ms it came from."""
-
-    fh: np.ndarray
-    hs: np.ndarray
-    ms: np.ndarray
-
-
 class Noc(Backend):
     """Staggered NOC scheme with limited, central or central-WENO reconstructions.
 
@@ -225,8 +191,6 @@ class Noc(Backend):
                 sets[name] = replace(c, **views)
             self._coef_array.append(arr)
         self._no_rest = np.empty(1)
-        # Subclasses that patch a hook run the substep piece by piece.
-        self._fused = all(getattr(type(self), name) is own for name, own in _OWN_HOOKS.items())
         self._k3 = self._order3() if o.get("order", 2) == 3 else None
 
     def _order3(self):
@@ -241,7 +205,7 @@ class Noc(Backend):
         if o["predictor"] != "jacobian":
             raise OptionError("solver.predictor", "'jacobian-free' is not available with solver.order "
                               "= 3 (its predictor is a Cauchy-Kovalevskaya expansion)")
-        if not self._fused:
+        if type(self).step is not Noc.step:   # a subclass with a step of its own
             raise OptionError("solver.order", f"3 is not available with solver {self.name!r} yet (its "
                               "margin treatment is second order); use noc")
         self._iopt3, self._fopt3 = kernels3.options(self._iopt, self._fopt,
@@ -283,13 +247,6 @@ class Noc(Backend):
         return 2.0 * self.problem.cfl * self.dx / max(self._max_speed(state), 1e-300)
 
     def step(self, state, dt):
-        if not self._fused:
-            half = 0.5 * dt
-            mid = self._substep(state, half)
-            speed = self._max_speed(mid)
-            if half * speed / self.dx > CFL_LIMIT:
-                raise self._rejected(half, speed)
-            return self._no_entry(state, self._substep(mid, half))
         rest = state.rest
         if self._k3 is not None:
             status, h, m, rest, any_rest, left, right, speed = self._k3.step(
@@ -303,18 +260,6 @@ class Noc(Backend):
             raise self._rejected(0.5 * dt, speed)
         return NocState(h, m, 0, state.inflow_left + left, state.inflow_right + right,
                         rest if any_rest else None)
-
-    def _no_entry(self, old, new):
-        """`kernels.no_entry` on the pair of substeps from `old` to `new` (hook path)."""
-        left, right = new.inflow_left - old.inflow_left, new.inflow_right - old.inflow_right
-        if not (left > 0.0 or right > 0.0):
-            return new
-        h, m = new.h.copy(), new.m.copy()
-        rest = new.rest.copy() if new.rest is not None else self._no_rest
-        left, right = self._k.no_entry(h, m, rest, left, right, self._iopt, self._fopt)
-        return replace(new, h=h, m=m, inflow_left=old.inflow_left + left,
-                       inflow_right=old.inflow_right + right,
-                       rest=rest if new.rest is not None else None)
 
     def _rejected(self, half, speed):
         return StepRejected(
@@ -384,8 +329,6 @@ class Noc(Backend):
 
     def _substep(self, state, dt):
         """One staggered NT step of length dt (SPEC (42)-(47))."""
-        if not self._fused:
-            return self._correct(self._predict(state, dt), dt)
         rest = state.rest
         k, coef, iopt, fopt = ((self._k3, self._coef3, self._iopt3, self._fopt3) if self._k3 is not None
                                else (self._k, self._coef_array, self._iopt, self._fopt))
@@ -395,71 +338,8 @@ class Noc(Backend):
         return NocState(h, m, 1 - state.parity, state.inflow_left + left, state.inflow_right + right,
                         rest if any_rest else None)
 
-    # -- the substep piece by piece: the hooks of subclasses (front tracking) ----------
-    def _reconstruct(self, state, hp, mp):
-        """Slopes and curvatures (d, c) of h and m on the padded cells 1 .. n+2.
-
-        c is None for a piecewise-linear reconstruction.  `NocFt` overrides this
-        to put the margin-cell reconstruction (51) in place.
-        """
-        n = len(hp) - 2
-        dh, ch, dm, cm = (np.empty(n) for _ in range(4))
-        kind, eps = self._iopt[self._k.IOPT_RECON], WENO_EPS
-        if self._iopt[self._k.IOPT_WET_DRY]:
-            quadratic = self._k.reconstruct_pair(hp, mp, kind, eps, dh, ch, dm, cm)
-        else:
-            quadratic = self._k.reconstruct(hp, kind, eps, dh, ch)
-            self._k.reconstruct(mp, kind, eps, dm, cm)
-        return (dh, dm, ch, cm) if quadratic else (dh, dm, None, None)
-
-    def _predict(self, state, dt):
-        """Reconstruction and half-step predictor (44)-(47) of one substep."""
-        parity, n = state.parity, len(state.h)
-        hp, mp = self._k.pad(state.h, state.m, parity, self._iopt, self._fopt)
-        dh, dm, ch, cm = self._reconstruct(state, hp, mp)
-        quadratic = ch is not None
-        zeros = np.zeros(n + 2)
-        rest = state.rest
-        beta, hs, ms = self._k.predict(
-            hp, mp, dh, dm, ch if quadratic else zeros, cm if quadratic else zeros, quadratic,
-            self._no_rest if rest is None else rest, rest is not None, parity,
-            self._coef_array[parity], self._iopt, self._fopt, dt)
-        kinds = {"left": self.problem.left, "right": self.problem.right}
-        return _Stage(state, n, kinds, self._coef[parity], hp[1:-1], mp[1:-1], dh, dm, ch, cm, beta,
-                      hs, ms)
-
-    def _new_contents(self, stage, a, b):
-        """NT averages (42) of the new cells between padded cells a and b = a + 1."""
-        return self._k.new_contents(stage.h, stage.m, stage.dh, stage.dm, int(a[0]), len(a))
-
-    def _correct(self, stage, dt):
-        """Corrector (42), (43), (45) of one substep from the predicted `stage`."""
-        state, n = stage.state, stage.n
-        parity = state.parity
-        a = np.arange(0, n + 1) if parity == 0 else np.arange(1, n)
-        content, m_content = self._new_contents(stage, a, a + 1)
-        quadratic = stage.ch is not None
-        zeros = np.zeros(n + 2)
-        h_new, m_new, fh, rest, any_rest, left, right = self._k.correct(
-            stage.h, stage.dh, stage.dm, stage.ch if quadratic else zeros,
-            stage.cm if quadratic else zeros, quadratic, stage.beta, stage.hs, stage.ms,
-            np.ascontiguousarray(content), np.ascontiguousarray(m_content), parity,
-            self._coef_array[parity], self._iopt, self._fopt, dt)
-        new = NocState(h_new, m_new, 1 - parity, state.inflow_left + left, state.inflow_right + right,
-                       rest if any_rest else None)
-        return self._finish(stage, dt, new, _Fluxes(fh, stage.hs, stage.ms))
-
-    def _finish(self, stage, dt, new, fluxes):
-        """Hook after the corrector (front tracking patches the margin cells here)."""
-        return new
-
     def _cutoff(self, h, m, lo, hi):
         """Empty cells with 0 < h < h_min into their deeper neighbour (mass and momentum kept)."""
         self._k.cutoff(h, m, lo, hi, self.h_min)
         return h, m
 
-
-#: Noc's own hooks: a class (or a test) that replaces any of them runs the substep
-#: piece by piece through them instead of the fused kernel calls.
-_OWN_HOOKS = {name: Noc.__dict__[name] for name in
-              ("_substep", "_predict", "_reconstruct", "_new_contents", "_correct", "_finish")}
