@@ -12,10 +12,9 @@ import gc
 import importlib
 import sys
 
-__all__ = ["main", "program", "EXIT_BAD_INPUT", "EXIT_FAILED_RUN"]
+from .errors import EXIT_BAD_INPUT, EXIT_FAILED_RUN, SceneError
 
-EXIT_BAD_INPUT = 2
-EXIT_FAILED_RUN = 3
+__all__ = ["main", "program", "EXIT_BAD_INPUT", "EXIT_FAILED_RUN"]
 
 
 class _Parser(argparse.ArgumentParser):
@@ -53,8 +52,6 @@ def main(argv=None):
     if not getattr(args, "func", None):
         parser.print_help()
         return EXIT_BAD_INPUT
-    from .errors import SceneError
-
     try:
         return args.func(args) or 0
     except SceneError as exc:

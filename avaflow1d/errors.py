@@ -1,13 +1,24 @@
-"""Exceptions of the package.
+"""Exceptions of the package, and the exit statuses of the command line.
 
 `SceneError` is bad input: the command line prints its message as one line and
-exits with status 2.  `SimulationFailed` is a run that blew up; it carries the
-Dataset of everything computed before the failure.
+exits with `EXIT_BAD_INPUT`.  `SimulationFailed` is a run that blew up; it carries
+the Dataset of everything computed before the failure (the command writes it and
+exits with `EXIT_FAILED_RUN`).
 """
 
 from __future__ import annotations
 
-__all__ = ["SceneError", "OptionError", "SimulationFailed", "StepRejected"]
+__all__ = ["SceneError", "OptionError", "SimulationFailed", "StepRejected", "EXIT_DIFFERENT",
+           "EXIT_BAD_INPUT", "EXIT_FAILED_RUN", "EXIT_INTERRUPTED"]
+
+#: `avaflow1d diff` and `rerun`: the files differ beyond the tolerance.
+EXIT_DIFFERENT = 1
+#: Bad input: an invalid scene, option, file or command line.
+EXIT_BAD_INPUT = 2
+#: A run that blew up (what it computed is written), or a sweep member that could not be run.
+EXIT_FAILED_RUN = 3
+#: The shell's status for a run stopped by Ctrl-C (128 + SIGINT).
+EXIT_INTERRUPTED = 130
 
 
 class SceneError(ValueError):

@@ -56,7 +56,7 @@ def write_path(path):
     """A line 'drawn' down the valley: six vertices, roughly on its floor."""
     import pyogrio
 
-    from avaflow1d.gis import wkb_linestring
+    from avaflow1d.wkb import wkb_linestring
 
     d = np.array([40.0, 200.0, 380.0, 560.0, 720.0, 900.0])
     p = 25.0 * np.sin(d / 160.0) + np.array([3.0, -4.0, 2.0, -3.0, 4.0, 0.0])
@@ -116,7 +116,7 @@ def read_layer(path, layer):
     """(geometries as coordinate arrays, fields) of a layer, with pyogrio and no geopandas."""
     import pyogrio
 
-    from avaflow1d.gis import wkb_lines
+    from avaflow1d.wkb import wkb_lines
 
     meta, _, geometry, fields = pyogrio.raw.read(path, layer=layer)
     shapes = []

@@ -97,7 +97,7 @@ def write_path(path, east, north, crs="EPSG:2056", driver=None):
     """Write one line feature (the path) with pyogrio."""
     import pyogrio
 
-    from avaflow1d.gis import wkb_linestring
+    from avaflow1d.wkb import wkb_linestring
 
     pyogrio.raw.write(str(path), np.array([wkb_linestring(east, north)], dtype=object),
                       [np.array(["path"], dtype=object)], ["name"], geometry_type="LineString",

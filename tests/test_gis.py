@@ -243,7 +243,7 @@ def dem_run(folder, tmp_path_factory):
 def _read(path, layer=None):
     import pyogrio
 
-    from avaflow1d.gis import wkb_lines
+    from avaflow1d.wkb import wkb_lines
 
     meta, _, geometry, fields = pyogrio.raw.read(str(path), layer=layer)
     values = dict(zip(meta["fields"], fields))

@@ -4,10 +4,9 @@ from __future__ import annotations
 
 import sys
 
-NAME = "diff"
+from ..errors import EXIT_BAD_INPUT, EXIT_DIFFERENT
 
-#: Exit status when a difference exceeds the tolerance.
-EXIT_DIFFERENT = 1
+NAME = "diff"
 
 #: What to do instead with a file diff does not take.
 _HINTS = {
@@ -39,8 +38,6 @@ def register(sub):
 
 
 def main(args):
-    from ..cli import EXIT_BAD_INPUT
-
     if args.exact == (args.b is not None):
         print("avaflow1d: error: give A.nc and B.nc, or A.nc and --exact", file=sys.stderr)
         return EXIT_BAD_INPUT

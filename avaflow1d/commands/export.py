@@ -22,14 +22,14 @@ def register(sub):
 
 
 def main(args):
-    from .. import gis
+    from .. import gis, layers as L
     from .common import read_dataset
 
-    gis.layer_paths(args.output)     # a bad suffix is refused before anything is read
+    L.layer_paths(args.output)     # a bad suffix is refused before anything is read
     gis.require(None, "avaflow1d export", modules=("pyogrio",))
     ds = read_dataset(args.file)
-    layers, crs = gis.run_layers(ds, name=args.file)
-    for path in gis.write_layers(layers, crs, args.output):
+    layers, crs = L.run_layers(ds, name=args.file)
+    for path in L.write_layers(layers, crs, args.output):
         if not args.quiet:
             print(path)
     return 0

@@ -94,7 +94,7 @@ _TABLE_HINTS = {"run": "plot it without --table", "sweep": None}
 
 
 def main(args):
-    from ..cli import EXIT_BAD_INPUT, EXIT_FAILED_RUN
+    from ..errors import EXIT_BAD_INPUT, EXIT_FAILED_RUN
     from .common import prepare_folder, prepare_output, read_kind
 
     if args.paper:

@@ -5,6 +5,8 @@ from __future__ import annotations
 import os
 import sys
 
+from ..errors import EXIT_DIFFERENT
+
 NAME = "rerun"
 
 
@@ -56,7 +58,6 @@ def main(args):
     from .._version import __version__
     from ..comparison import compare, format_table
     from .common import prepare_output, read_kind, require_provenance
-    from .diff import EXIT_DIFFERENT
 
     ds = read_kind(args.file, ("run",), "avaflow1d rerun", _HINTS)
     require_provenance(ds, args.file, "a rerun needs")

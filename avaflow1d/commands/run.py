@@ -6,7 +6,7 @@ import os
 import sys
 import time
 
-from ..cli import EXIT_FAILED_RUN
+from ..errors import EXIT_FAILED_RUN
 
 NAME = "run"
 

@@ -6,12 +6,9 @@ import os
 import sys
 import time
 
-from ..cli import EXIT_FAILED_RUN
+from ..errors import EXIT_FAILED_RUN, EXIT_INTERRUPTED
 
 NAME = "sweep"
-
-#: The shell's status for a run stopped by Ctrl-C (128 + SIGINT).
-EXIT_INTERRUPTED = 130
 
 _EPILOG = """\
 values: a:b:n is n values from a to b inclusive, units kept (25deg:35deg:11);

@@ -26,7 +26,8 @@ from .model import (
     TableRelease,
     Topography,
 )
-from .schema import REQUIRED, SECTIONS, Setting, _fmt, suggest
+from ..keys import REQUIRED, Setting, fmt, suggest
+from .schema import SECTIONS
 
 __all__ = ["load_scene", "load_scene_dict", "parse_override", "apply_overrides"]
 
@@ -113,7 +114,7 @@ def apply_overrides(doc, overrides):
         for i, part in enumerate(parts[:-1]):
             child = node.setdefault(part, {})
             if not isinstance(child, dict):
-                raise SceneError(".".join(parts[: i + 1]), f"is {_fmt(child)}, not a table")
+                raise SceneError(".".join(parts[: i + 1]), f"is {fmt(child)}, not a table")
             node = child
         node[parts[-1]] = value
     return doc
@@ -136,7 +137,7 @@ def load_scene_dict(doc, source=None, base_dir=None):
         if name not in SECTIONS:
             raise SceneError(name, "is not a scene section" + suggest(name, SECTIONS))
         if not isinstance(doc[name], dict):
-            raise SceneError(name, f"is {_fmt(doc[name])}, expected a [{name}] table")
+            raise SceneError(name, f"is {fmt(doc[name])}, expected a [{name}] table")
     scene_sec = doc.get("scene", {})
     units_key = SECTIONS["scene"].key("units")
     if "units" not in scene_sec:
@@ -182,7 +183,7 @@ def _section(section, given, setting):
         key = section.key(section.discriminator)
         where = f"{section.name}.{key.name}"
         if key.name not in given:
-            raise SceneError(where, f"is missing: expected one of {', '.join(map(_fmt, key.choices))}")
+            raise SceneError(where, f"is missing: expected one of {', '.join(map(fmt, key.choices))}")
         variant = key.convert(given[key.name], setting, where)
     applicable = [k for k in section.keys if k.applies(setting, variant)]
     names = {k.name for k in applicable}
@@ -194,7 +195,7 @@ def _section(section, given, setting):
                 if key.physical_only or key.dimensionless_only:
                     why = f"only exists in {'physical' if key.physical_only else 'dimensionless'} scenes"
                 else:
-                    why = f"is not a key of a {_fmt(variant)} {section.name}"
+                    why = f"is not a key of a {fmt(variant)} {section.name}"
                 raise SceneError(f"{section.name}.{name}", why)
             raise SceneError(
                 f"{section.name}.{name}",
@@ -223,7 +224,7 @@ def _expectation(key):
     if key.kind in QUANTITY_KINDS:
         return f": expected {QUANTITY_KINDS[key.kind].phrase}"
     if key.kind == "choice":
-        return f": expected one of {', '.join(map(_fmt, key.choices))}"
+        return f": expected one of {', '.join(map(fmt, key.choices))}"
     return f": expected {'an integer' if key.kind == 'int' else 'a ' + key.kind}"
 
 
@@ -234,7 +235,7 @@ def _resolve_files(doc, base_dir):
         return
     name = topo["file"]
     if not isinstance(name, str):
-        raise SceneError("topography.file", f"{_fmt(name)} is not a file name")
+        raise SceneError("topography.file", f"{fmt(name)} is not a file name")
     if "points" in topo:
         raise SceneError("topography.file", "give either file or points, not both")
     path = name if os.path.isabs(name) or base_dir is None else os.path.join(base_dir, name)
@@ -242,7 +243,7 @@ def _resolve_files(doc, base_dir):
         with open(path, encoding="utf-8", newline="") as fh:
             text = fh.read()
     except OSError as exc:
-        raise SceneError("topography.file", f"{_fmt(name)}: cannot read: {exc.strerror}") from None
+        raise SceneError("topography.file", f"{fmt(name)}: cannot read: {exc.strerror}") from None
     topo["points"] = _read_csv(text, name)
     units = topo.pop("units", None)
     if units is not None:
@@ -275,15 +276,15 @@ def _resolve_dem(doc, base_dir, setting):
             continue
         name = topo[key]
         if not isinstance(name, str):
-            raise SceneError(f"topography.{key}", f"{_fmt(name)} is not a file name")
+            raise SceneError(f"topography.{key}", f"{fmt(name)} is not a file name")
         path = gis.resolve(name, base_dir)
         try:
             digest = gis.file_sha256(path)
         except OSError as exc:
-            raise SceneError(f"topography.{key}", f"{_fmt(name)}: cannot read: {exc.strerror}") from None
+            raise SceneError(f"topography.{key}", f"{fmt(name)}: cannot read: {exc.strerror}") from None
         recorded = topo.get(f"{key}_sha256")
         if recorded is not None and recorded != digest:
-            raise SceneError(f"topography.{key}", f"{_fmt(path)} has changed: its sha256 is {digest}, the "
+            raise SceneError(f"topography.{key}", f"{fmt(path)} has changed: its sha256 is {digest}, the "
                                                   f"scene records {recorded} (topography.{key}_sha256)")
         topo[key] = path
         topo[f"{key}_sha256"] = digest
@@ -296,15 +297,15 @@ def _dem_track(t, domain):
     dem_crs, cell = gis.dem_crs(t["dem"])
     if t.get("crs") is not None and not gis.parse_crs(t["crs"], "topography.crs").equals(
             dem_crs, ignore_axis_order=True):
-        raise SceneError("topography.crs", f"{_fmt(t['crs'])} is not the DEM's CRS ({dem_crs.name})")
+        raise SceneError("topography.crs", f"{fmt(t['crs'])} is not the DEM's CRS ({dem_crs.name})")
     given = None if t.get("path_crs") is None else gis.parse_crs(t["path_crs"], "topography.path_crs")
     if t.get("path") is not None:
         key = "topography.path"
         east, north, source = gis.read_path(t["path"], layer=t.get("path_layer"))
         if source is None and given is None:
-            raise SceneError(key, f"{_fmt(t['path'])} has no CRS: give topography.path_crs")
+            raise SceneError(key, f"{fmt(t['path'])} has no CRS: give topography.path_crs")
         if source is not None and given is not None and not source.equals(given, ignore_axis_order=True):
-            raise SceneError("topography.path_crs", f"{_fmt(t['path_crs'])} is not the CRS of the path "
+            raise SceneError("topography.path_crs", f"{fmt(t['path_crs'])} is not the CRS of the path "
                                                     f"file ({source.name})")
         source = source or given
     else:
@@ -329,17 +330,17 @@ def _dem_track(t, domain):
 def _read_csv(text, name):
     rows = [r for r in csv.reader(io.StringIO(text)) if r and not r[0].lstrip().startswith("#")]
     if not rows:
-        raise SceneError("topography.file", f"{_fmt(name)} is empty")
+        raise SceneError("topography.file", f"{fmt(name)} is empty")
     header = [h.strip().lower() for h in rows[0]]
     columns = {h: [] for h in header}
     for lineno, row in enumerate(rows[1:], start=2):
         if len(row) != len(header):
-            raise SceneError("topography.file", f"{_fmt(name)} row {lineno}: {len(row)} fields, expected {len(header)}")
+            raise SceneError("topography.file", f"{fmt(name)} row {lineno}: {len(row)} fields, expected {len(header)}")
         for h, v in zip(header, row):
             try:
                 columns[h].append(float(v))
             except ValueError:
-                raise SceneError("topography.file", f"{_fmt(name)} row {lineno}: {v!r} is not a number") from None
+                raise SceneError("topography.file", f"{fmt(name)} row {lineno}: {v!r} is not a number") from None
     return columns
 
 
@@ -351,15 +352,15 @@ def _build(v, setting, resolved):
     if not domain.x_max > domain.x_min:
         raise SceneError(
             "domain.x_max",
-            f"{_fmt(resolved['domain']['x_max'])} is not beyond x_min {_fmt(resolved['domain']['x_min'])}",
+            f"{fmt(resolved['domain']['x_max'])} is not beyond x_min {fmt(resolved['domain']['x_min'])}",
         )
     topography = _topography(topo, resolved["topography"], domain)
     material = Material(mat["basal_friction"], mat["internal_friction"], mat["earth_pressure"])
     if material.basal_friction > material.internal_friction:
         raise SceneError(
             "material.basal_friction",
-            f"{_fmt(resolved['material']['basal_friction'])} exceeds internal_friction "
-            f"{_fmt(resolved['material']['internal_friction'])}: Savage-Hutter needs delta <= phi",
+            f"{fmt(resolved['material']['basal_friction'])} exceeds internal_friction "
+            f"{fmt(resolved['material']['internal_friction'])}: Savage-Hutter needs delta <= phi",
         )
     release = _release(rel, resolved["release"], domain)
     boundaries = Boundaries(v["boundaries"]["left"], v["boundaries"]["right"])
@@ -395,7 +396,7 @@ def _topography(t, raw, domain):
         if not t["transition_end"] > t["transition_start"]:
             raise SceneError(
                 "topography.transition_end",
-                f"{_fmt(raw['transition_end'])} is not beyond transition_start {_fmt(raw['transition_start'])}",
+                f"{fmt(raw['transition_end'])} is not beyond transition_start {fmt(raw['transition_start'])}",
             )
     points = None
     if kind == "profile":
@@ -465,7 +466,7 @@ def _release(r, raw, domain):
         if not domain.x_min < release.position < domain.x_max:
             raise SceneError(
                 "release.position",
-                f"{_fmt(raw['position'])} lies outside the domain [{domain.x_min:g}, {domain.x_max:g}]",
+                f"{fmt(raw['position'])} lies outside the domain [{domain.x_min:g}, {domain.x_max:g}]",
             )
         _has_material(release, raw)
         return release
@@ -552,7 +553,7 @@ def _output_until_rest(o, raw):
         t_max = times[-1]
     if times is not None:
         if times[-1] > t_max:
-            raise SceneError("output.times", f"{_fmt(raw['times'])} runs beyond t_max {_fmt(raw['t_max'])}")
+            raise SceneError("output.times", f"{fmt(raw['times'])} runs beyond t_max {fmt(raw['t_max'])}")
         times = tuple(times) if times[-1] == t_max else tuple(times) + (t_max,)
     elif every is not None:
         times = _every(every, t_max)

@@ -1,7 +1,7 @@
 """What every backend provides, and the numeric problem it is given.
 
 A backend is a class with a `name`, a one-line `description`, an `OPTIONS` table
-(`avaflow1d.scene.schema.Key` objects, so options are validated and documented
+(`avaflow1d.keys.Key` objects, so options are validated and documented
 like scene keys) and the methods of `Backend`.  The time loop lives in
 `avaflow1d.driver`; a backend only knows how to take one step.
 """
@@ -16,14 +16,14 @@ import numpy as np
 from ..errors import OptionError
 from ..physics import Physics
 from ..release import initial_profile
-from ..scene.schema import Setting, suggest
+from ..keys import Setting, suggest
 
 __all__ = ["Backend", "Problem", "Observation"]
 
 
 @dataclass(frozen=True)
 class Problem:
-    """A scene reduced to bare numbers for the numerics.
+    """A scene reduced to what the numerics need.
 
     Attributes
     ----------
@@ -31,8 +31,9 @@ class Problem:
         The validated scene (for provenance and scene-level values).
     physics : Physics
     initial : InitialProfile
-    x_min, x_max : float
-    cells : int
+    domain : Domain
+        The scene's grid (`avaflow1d.scene.model.Domain`); `x_min`, `x_max`,
+        `cells`, `dx`, `edges` and `centres` read it.
     cfl : float
     left, right : str
         Boundary kinds.
@@ -43,9 +44,7 @@ class Problem:
     scene: object
     physics: Physics
     initial: object
-    x_min: float
-    x_max: float
-    cells: int
+    domain: object
     cfl: float
     left: str
     right: str
@@ -53,34 +52,26 @@ class Problem:
 
     @classmethod
     def from_scene(cls, scene):
-        d = scene.domain
         initial = initial_profile(scene.release)
-        h0, _ = initial.cell_averages(d.edges)
+        h0, _ = initial.cell_averages(scene.domain.edges)
         h_scale = float(np.max(h0)) if np.max(h0) > 0 else 1.0
         return cls(
             scene=scene,
             physics=Physics(scene),
             initial=initial,
-            x_min=d.x_min,
-            x_max=d.x_max,
-            cells=d.cells,
+            domain=scene.domain,
             cfl=scene.solver.cfl,
             left=scene.boundaries.left,
             right=scene.boundaries.right,
             h_scale=h_scale,
         )
 
-    @property
-    def dx(self):
-        return (self.x_max - self.x_min) / self.cells
-
-    @property
-    def edges(self):
-        return np.linspace(self.x_min, self.x_max, self.cells + 1)
-
-    @property
-    def centres(self):
-        return self.x_min + (np.arange(self.cells) + 0.5) * self.dx
+    x_min = property(lambda self: self.domain.x_min, doc="Upslope end of the grid.")
+    x_max = property(lambda self: self.domain.x_max, doc="Downslope end of the grid.")
+    cells = property(lambda self: self.domain.cells, doc="Number of grid cells.")
+    dx = property(lambda self: self.domain.dx, doc="Cell width.")
+    edges = property(lambda self: self.domain.edges, doc="Cell edges (cells + 1).")
+    centres = property(lambda self: self.domain.centres, doc="Cell centres.")
 
     def inflow_state(self, side):
         """The state an ``inflow`` end holds: the release's boundary cell.

@@ -48,7 +48,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import SceneError, SimulationFailed
-from ..scene.schema import Key
+from ..keys import Key
 from .base import Backend, Observation
 from .noc import resistance, threshold_friction
 

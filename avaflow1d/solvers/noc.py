@@ -13,7 +13,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ..errors import OptionError, SimulationFailed, StepRejected
-from ..scene.schema import Key
+from ..keys import Key
 from .base import Backend, Observation
 from .reconstruct import SLOPES, WENO_EPS
 

@@ -31,7 +31,7 @@ import numpy as np
 
 from ..errors import SimulationFailed, StepRejected
 from ..exact.cap import SimilarityCap
-from ..scene.schema import Key
+from ..keys import Key
 from . import margins as _geometry
 from .base import Observation
 from .margins import centroid, classify, crossing, lemma_weight, margin_source_weights, wedge_fraction

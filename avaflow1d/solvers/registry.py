@@ -37,7 +37,7 @@ class SolverRegistry(Mapping):
             return solver
         if solver in self._backends:
             return self._backends[solver]
-        from ..scene.schema import suggest
+        from ..keys import suggest
 
         raise OptionError(
             "solver.name",
@@ -55,7 +55,7 @@ def validate_options(name, raw, setting):
     be run with several solvers.
     """
     from . import solvers
-    from ..scene.schema import suggest
+    from ..keys import suggest
 
     backend = solvers.get(name)
     own = {k.name: k for k in backend.OPTIONS}
