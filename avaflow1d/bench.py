@@ -160,9 +160,6 @@ def work_precision(problems=("cap", "shock"), solvers=None, quick=False, repeat=
     table = xr.Dataset({k: ("run", np.asarray(v)) for k, v in columns.items()})
     return annotate_table(
         table, title="avaflow1d work-precision table",
-        variables={"cells": dict(kind="none", long_name="number of cells the backend updates (N; see resolution)"),
-                   "resolution": dict(kind=None, long_name="what cells counts: grid cells of the domain, "
-                                                           "or material cells (on the same N-cell grid)")},
         comment="wall times of whole runs measured in one process; compare them as ratios; "
                 "at each N every backend updates N cells (column resolution: grid cells of the "
                 "domain, or material cells of a Lagrangian backend on the same N-cell grid)",

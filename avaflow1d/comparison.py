@@ -294,7 +294,8 @@ def compare(a, b=None, tolerance=None, exact=False):
     import xarray as xr
 
     from ._version import __version__
-    from .output.attrs import CONVENTIONS, DIFF_VARIABLES, REFERENCES, attributes
+    from .output.attrs import CONVENTIONS, REFERENCES, attributes
+    from .variables import DIFF
 
     da, label_a = _open(a)
     if exact:
@@ -350,7 +351,7 @@ def compare(a, b=None, tolerance=None, exact=False):
     shock_a, shock_b = _shocks(da, ia), _shocks(db, ib)
 
     def A(name):
-        return attributes(name, physical, DIFF_VARIABLES)
+        return attributes(name, physical, DIFF)
 
     data = {
         "h_a": (("time", "x"), ha), "h_b": (("time", "x"), hb),

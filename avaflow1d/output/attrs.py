@@ -1,15 +1,15 @@
-"""The CF attribute table: the only place variable metadata is written down.
+"""The CF attributes of the package's variables, from their declarations in `avaflow1d.variables`.
 
 Units are given per kind; `units_for` turns a kind into the CF string of a physical
-run or ``"1"`` for a dimensionless one (angles stay in degrees either way).
+run or ``"1"`` for a dimensionless one (angles stay in degrees either way), and
+`attributes` gives a declared variable its CF attributes.
 """
 
 from __future__ import annotations
 
+from ..variables import RUN
+
 __all__ = [
-    "VARIABLES",
-    "DIFF_VARIABLES",
-    "TABLE_VARIABLES",
     "UNITS",
     "TIME_UNITS",
     "LEGACY_TIME_UNITS",
@@ -56,94 +56,6 @@ LEGACY_TIME_UNITS = "s Since 1970-01-01 00:00:00"
 #: Kinds measured in SI whether or not the run is dimensionless.
 _ALWAYS_SI = {"wall_time": "s", "rate": "s-1"}
 
-#: name -> attributes; "kind" selects the units, the rest are written as they are.
-VARIABLES = {
-    # No axis="X": CF checkers take an X axis without a projection standard name for
-    # longitude, and arc length along a track is neither.
-    "x": dict(kind="length", long_name="distance along the track (arc length)"),
-    "time": dict(kind="elapsed", long_name="time since release"),
-    "h": dict(kind="length", long_name="avalanche thickness normal to the bed (cell average)"),
-    "m": dict(kind="discharge", long_name="depth-integrated momentum per unit width and density (h u)"),
-    "u": dict(kind="velocity", long_name="depth-averaged velocity along the track"),
-    "x_front": dict(kind="length", long_name="position of the front (downslope margin)"),
-    "x_tail": dict(kind="length", long_name="position of the tail (upslope margin)"),
-    "mass": dict(kind="area", long_name="avalanche volume per unit width (integral of h)"),
-    "mass_inflow_left": dict(kind="area", long_name="volume per unit width entered through the upslope boundary since release"),
-    "mass_inflow_right": dict(kind="area", long_name="volume per unit width entered through the downslope boundary since release"),
-    "zeta": dict(kind="angle", long_name="inclination of the track", standard_name="ground_slope_angle"),
-    "kappa": dict(kind="curvature", long_name="curvature of the track (-d zeta/dx)"),
-    "z_b": dict(kind="length", long_name="bed elevation along the track"),
-    "b": dict(kind="length", long_name="basal topography height above the track"),
-    # The projection standard names belong to the track line's node coordinates:
-    # CF checkers want exactly one variable of each per grid mapping.
-    "easting": dict(kind="length", long_name="easting of the cell centre on the track",
-                    comment="map position in the grid mapping crs; the track as a line is the "
-                            "CF geometry track_geometry"),
-    "northing": dict(kind="length", long_name="northing of the cell centre on the track",
-                     comment="map position in the grid mapping crs; the track as a line is the "
-                             "CF geometry track_geometry"),
-    "crs": dict(kind=None, long_name="coordinate reference system of easting and northing"),
-    # No cell_methods "time: maximum": CF allows a standard name there, but
-    # checkers want a dimension or coordinate, and these have no time axis.
-    "h_max": dict(kind="length", long_name="peak thickness over the run (every time step)"),
-    "u_max": dict(kind="velocity", long_name="peak speed |u| over the run (every time step)"),
-    "t_arrival": dict(kind="elapsed", long_name="first time the thickness exceeded the margin "
-                      "threshold (every time step; missing: never reached)"),
-    "track_geometry": dict(kind=None, long_name="the track as a line in map coordinates (CF geometry)",
-                           geometry_type="line", node_count="track_node_count",
-                           node_coordinates="track_node_easting track_node_northing"),
-    "track_node_easting": dict(kind="length", long_name="easting of the track line's nodes",
-                               standard_name="projection_x_coordinate", axis="X"),
-    "track_node_northing": dict(kind="length", long_name="northing of the track line's nodes",
-                                standard_name="projection_y_coordinate", axis="Y"),
-    "track_node_count": dict(kind=None, long_name="number of nodes of the track line"),
-}
-
-#: Variables of a diff Dataset (`avaflow1d.compare`): "a" minus "b" on the common grid.
-DIFF_VARIABLES = {
-    "x": VARIABLES["x"],
-    "time": VARIABLES["time"],
-    "h_a": dict(kind="length", long_name="thickness of run a (on the common grid)"),
-    "h_b": dict(kind="length", long_name="thickness of run b (on the common grid)"),
-    "h_diff": dict(kind="length", long_name="thickness difference a - b"),
-    "m_diff": dict(kind="discharge", long_name="momentum difference a - b"),
-    "h_l1": dict(kind="area", long_name="L1 norm of the thickness difference (dx sum |h_a - h_b|)"),
-    "h_max": dict(kind="length", long_name="largest absolute thickness difference"),
-    "m_l1": dict(kind="volume_flux", long_name="L1 norm of the momentum difference (dx sum |m_a - m_b|)"),
-    "m_max": dict(kind="discharge", long_name="largest absolute momentum difference"),
-    "h_rel_l1": dict(kind="none", long_name="relative L1 thickness difference sum |h_a - h_b| / sum |h_b| (E(84) against an exact b)"),
-    "mass_a": dict(kind="area", long_name="volume per unit width of run a"),
-    "mass_b": dict(kind="area", long_name="volume per unit width of run b"),
-    "mass_diff": dict(kind="area", long_name="volume per unit width difference a - b"),
-    "x_front_a": dict(kind="length", long_name="front position of run a"),
-    "x_front_b": dict(kind="length", long_name="front position of run b"),
-    "x_front_diff": dict(kind="length", long_name="front position difference a - b"),
-    "x_tail_a": dict(kind="length", long_name="tail position of run a"),
-    "x_tail_b": dict(kind="length", long_name="tail position of run b"),
-    "x_tail_diff": dict(kind="length", long_name="tail position difference a - b"),
-    "x_shock_a": dict(kind="length", long_name="shock position of run a (steepest thickness jump)"),
-    "x_shock_b": dict(kind="length", long_name="shock position of run b (steepest thickness jump)"),
-    "x_shock_diff": dict(kind="length", long_name="shock position difference a - b"),
-}
-
-#: Variables of a benchmark table (dimension "run"); see `avaflow1d.output.table`.
-TABLE_VARIABLES = {
-    "run": dict(kind="none", long_name="run number"),
-    "solver": dict(kind=None, long_name="solver backend"),
-    "reconstruction": dict(kind=None, long_name="reconstruction of the cell slopes"),
-    "problem": dict(kind=None, long_name="benchmark problem"),
-    "cells": dict(kind="none", long_name="number of grid cells"),
-    "error": dict(kind="none", long_name="relative L1 thickness error against the exact cell averages, E (84)"),
-    "error_m": dict(kind="none", long_name="relative L1 momentum error against the exact cell averages"),
-    "margin_error": dict(kind="length", long_name="largest front or tail position error"),
-    "shock_error": dict(kind="length", long_name="shock position error"),
-    "wall_time": dict(kind="wall_time", long_name="wall-clock time of the run"),
-    "steps": dict(kind="none", long_name="elementary time steps taken"),
-    "cell_updates_per_second": dict(kind="rate", long_name="cell updates per wall-clock second"),
-    "status": dict(kind=None, long_name="run status"),
-}
-
-
 def units_for(kind, physical):
     """CF units of a unit kind in a physical or dimensionless run.
 
@@ -160,18 +72,32 @@ def units_for(kind, physical):
 
 
 def attributes(name, physical, table=None):
-    """The attributes of variable `name` (from `table`, default `VARIABLES`).
+    """The CF attributes of the declared variable `name`.
 
-    An entry whose kind is None (strings, the grid mapping) gets no units.
+    Parameters
+    ----------
+    name : str
+    physical : bool
+        Units of a physical run, or "1" for a dimensionless one.
+    table : Mapping of str to Variable, optional
+        Where `name` is declared (`avaflow1d.variables`; default the run's `RUN`).
+
+    Returns
+    -------
+    dict
+        ``long_name``, ``units`` (none for a variable of kind None: strings, the
+        grid mapping), ``standard_name`` where it has one, and its further
+        attributes.
     """
-    entry = dict((table or VARIABLES)[name])
-    kind = entry.pop("kind")
-    out = {"long_name": entry.pop("long_name")}
-    if kind is not None:
-        out["units"] = units_for(kind, physical)
-    if kind == "elapsed" and not physical:
+    var = (RUN if table is None else table)[name]
+    out = {"long_name": var.long_name}
+    if var.kind is not None:
+        out["units"] = units_for(var.kind, physical)
+    if var.kind == "elapsed" and not physical:
         out["comment"] = "dimensionless time t' = t / sqrt(L/g)"
-    return {**out, **entry}
+    if var.standard_name:
+        out["standard_name"] = var.standard_name
+    return {**out, **var.attrs}
 
 
 #: CF grid mappings (Appendix F) and WKT of the EPSG codes the project's scenes
@@ -243,4 +169,4 @@ def crs_attributes(crs):
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # pyproj notes CF-inexpressible parameters
             out = pyproj.CRS.from_user_input(text).to_cf()
-    return {"long_name": VARIABLES["crs"]["long_name"], **out, "crs_input": text}
+    return {"long_name": RUN["crs"].long_name, **out, "crs_input": text}

@@ -11,7 +11,7 @@ import sys
 import numpy as np
 
 from .._version import __version__
-from .attrs import CONVENTIONS, REFERENCES, attributes, units_for
+from .attrs import CONVENTIONS, REFERENCES, attributes
 
 __all__ = ["build_dataset", "software_versions"]
 
@@ -98,7 +98,7 @@ def build_dataset(scene, backend, record, peaks=None):
 
     h = np.stack([o.h for o in obs]) if nt else np.zeros((0, len(x)))
     m = np.stack([o.m for o in obs]) if nt else np.zeros((0, len(x)))
-    h_dry = getattr(backend, "h_dry", 1e-12 * problem.h_scale)
+    h_dry = backend.h_dry
     wet = h > h_dry
     u = np.where(wet, m / np.where(wet, h, 1.0), 0.0)
     dx = problem.dx
@@ -124,14 +124,11 @@ def build_dataset(scene, backend, record, peaks=None):
         data["u_max"] = (("x",), peaks.u_max, {**A("u_max"), "comment": f"|m/h| where h > {h_dry:.3g}; {every}"})
         data["t_arrival"] = (("x",), peaks.t_arrival,
                              {**A("t_arrival"), "comment": f"h > {peaks.threshold:.6g}; {every}"})
-    for name, (long_name, kind) in backend.OUTPUTS.items():
-        data[name] = (("time",), [o.scalars.get(name, np.nan) for o in obs],
-                      {"long_name": long_name, "units": units_for(kind, physical)})
-    for name in (obs[0].native if obs else {}):
-        dims, _, spec = obs[0].native[name]
-        values = np.stack([o.native[name][1] for o in obs])
-        data[name] = (("time",) + tuple(dims), values,
-                      {"long_name": spec["long_name"], "units": units_for(spec["kind"], physical)})
+    for var in backend.output_variables():
+        if var.dims == ("time",):
+            data[var.name] = (var.dims, [o.scalars.get(var.name, np.nan) for o in obs], A(var.name))
+        elif obs:
+            data[var.name] = (var.dims, np.stack([o.native[var.name] for o in obs]), A(var.name))
 
     # The dimension coordinates are handed over as the pandas indexes xarray
     # makes of them: converting an array itself, xarray first asks pint whether

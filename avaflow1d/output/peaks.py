@@ -20,16 +20,14 @@ __all__ = ["Peaks", "arrival_threshold"]
 def arrival_threshold(backend):
     """The thickness above which a cell counts as reached: the run's margin threshold.
 
-    The backend's ``margin_threshold`` where it has one (noc's default is 1e-3 of
-    the largest initial thickness; noc-ft tracks its margins and has 0), else
-    noc's default; never below the backend's dry threshold.
+    The backend's `margin_threshold` where it has one (noc's default is 1e-3 of
+    the largest initial thickness), else noc's default; never below the
+    backend's dry threshold `h_dry`.
     """
-    problem = backend.problem
-    threshold = getattr(backend, "margin_threshold", None)
+    threshold = backend.margin_threshold
     if threshold is None:
-        threshold = 1e-3 * problem.h_scale
-    h_dry = getattr(backend, "h_dry", 1e-12 * problem.h_scale)
-    return max(float(threshold), float(h_dry))
+        threshold = 1e-3 * backend.problem.h_scale
+    return max(float(threshold), float(backend.h_dry))
 
 
 class Peaks:
@@ -45,7 +43,7 @@ class Peaks:
         cells = backend.problem.cells
         self.backend = backend
         self.threshold = arrival_threshold(backend)
-        self.h_dry = float(getattr(backend, "h_dry", 1e-12 * backend.problem.h_scale))
+        self.h_dry = float(backend.h_dry)
         self.h_max = np.zeros(cells)
         self.u_max = np.zeros(cells)
         self.t_arrival = np.full(cells, np.nan)

@@ -7,7 +7,8 @@ import datetime as _dt
 import numpy as np
 
 from .._version import __version__
-from .attrs import CONVENTIONS, REFERENCES, TABLE_VARIABLES, attributes
+from ..variables import TABLE
+from .attrs import CONVENTIONS, REFERENCES, attributes
 
 __all__ = ["annotate_table"]
 
@@ -23,10 +24,9 @@ def annotate_table(table, title="avaflow1d table", comment="", physical=False, v
         Global attributes.
     physical : bool
         Units of lengths in a physical table (m) or a dimensionless one ("1").
-    variables : dict, optional
-        Further entries of the attribute table (name -> dict(kind, long_name,
-        ...), see `avaflow1d.output.attrs`), for variables not in
-        `TABLE_VARIABLES`.
+    variables : Mapping of str to Variable, optional
+        Declarations (`avaflow1d.variables.Variable`) of variables not in
+        `avaflow1d.variables.TABLE`, or in place of its.
 
     Returns
     -------
@@ -37,7 +37,7 @@ def annotate_table(table, title="avaflow1d table", comment="", physical=False, v
         the table does not set are kept.
     """
     table = table.copy()
-    known = {**TABLE_VARIABLES, **(variables or {})}
+    known = {**TABLE, **(variables or {})}
     if "run" not in table.coords and "run" in table.dims:
         table = table.assign_coords(run=np.arange(table.sizes["run"]))
     for name in list(table.variables):

@@ -14,11 +14,15 @@ from typing import ClassVar
 import numpy as np
 
 from ..errors import OptionError
+from ..keys import Setting, suggest
 from ..physics import Physics
 from ..release import initial_profile
-from ..keys import Setting, suggest
+from ..variables import RUN
 
-__all__ = ["Backend", "Problem", "Observation"]
+__all__ = ["Backend", "Problem", "Observation", "DRY"]
+
+#: Dry threshold relative to the largest initial thickness (`Backend.h_dry`).
+DRY = 1e-12
 
 
 @dataclass(frozen=True)
@@ -103,10 +107,11 @@ class Observation:
     x_front, x_tail : float
         Margin positions (NaN when there is no material).
     scalars : dict
-        Further per-time values (name -> float), declared in the backend's
-        `OUTPUTS`.
+        Per-time numbers of the backend's `OUTPUTS` (name -> float; a missing
+        one is NaN).
     native : dict
-        Backend-native arrays (name -> (dims, array)) kept alongside.
+        Per-time arrays of the backend's `OUTPUTS` on its own dimensions (name ->
+        ndarray; the Lagrangian nodes and cells).
     """
 
     h: np.ndarray
@@ -133,19 +138,32 @@ class Backend:
     name: ClassVar[str] = ""
     description: ClassVar[str] = ""
     OPTIONS: ClassVar[tuple] = ()
-    #: Per-time scalar outputs beyond the common ones: name -> (long_name, kind).
-    OUTPUTS: ClassVar[dict] = {}
+    #: Names of the variables beyond the common ones that `observe` reports
+    #: (`Observation.scalars`, `Observation.native`), each declared in
+    #: `avaflow1d.variables.RUN`.
+    OUTPUTS: ClassVar[tuple] = ()
     #: False for a scheme known to break down where shocks form (it must then stop
     #: with a clear `SimulationFailed`, never return corrupt data).
     handles_shocks: ClassVar[bool] = True
+    #: Thickness at or below which a cell is dry: its velocity is 0 (set per problem).
+    h_dry: float
+    #: Thickness that defines the reported front and tail of a captured margin, or
+    #: None for a backend that locates its margins otherwise.
+    margin_threshold: float | None = None
 
     def __init__(self, problem: Problem, **options):
         self.problem = problem
         self.options = self.resolve_options(options)
+        self.h_dry = DRY * problem.h_scale
 
     @classmethod
     def option_names(cls):
         return [k.name for k in cls.OPTIONS]
+
+    @classmethod
+    def output_variables(cls):
+        """The declarations (`avaflow1d.variables.Variable`) of the backend's `OUTPUTS`."""
+        return tuple(RUN[name] for name in cls.OUTPUTS)
 
     @classmethod
     def resolve_options(cls, options):
@@ -221,19 +239,22 @@ class Backend:
         """True when every velocity of the state is exactly zero.
 
         The default looks at everything `observe` reports: the momentum of every
-        cell, every per-time scalar of kind ``"velocity"`` (NaN counts as not
-        reported) and every native array of kind ``"velocity"``.
+        cell and every output of kind ``"velocity"`` (a per-time number that is
+        NaN counts as not reported).
         """
         obs = self.observe(state)
         if np.any(obs.m != 0.0):
             return False
-        for name, (_, kind) in self.OUTPUTS.items():
-            value = obs.scalars.get(name, np.nan)
-            if kind == "velocity" and np.isfinite(value) and value != 0.0:
-                return False
-        for dims, values, spec in obs.native.values():
-            if spec.get("kind") == "velocity" and np.any(np.asarray(values) != 0.0):
-                return False
+        for var in self.output_variables():
+            if var.kind != "velocity":
+                continue
+            if var.name in obs.native:
+                if np.any(np.asarray(obs.native[var.name]) != 0.0):
+                    return False
+            else:
+                value = obs.scalars.get(var.name, np.nan)
+                if np.isfinite(value) and value != 0.0:
+                    return False
         return True
 
     @classmethod

@@ -558,11 +558,7 @@ class Lagrangian(Backend):
             "compression viscosity; the gridded output piecewise constant (docs/lagrangian.md)."),
     )
 
-    OUTPUTS = {
-        "compression": ("largest compression of a material cell since the previous output: "
-                        "max (u_j - u_{j+1}) / sqrt(beta h_j); above 0.5 a shock, which this scheme "
-                        "only approximates", "none"),
-    }
+    OUTPUTS = ("compression", "node_x", "node_u", "cell_h")
 
     def __init__(self, problem, **options):
         super().__init__(problem, **options)
@@ -571,7 +567,6 @@ class Lagrangian(Backend):
         self.physics = p.physics
         self._compression = 0.0
         self._warned = False
-        self.h_dry = 1e-12 * p.h_scale
         self.k_gradient = bool(o["k_gradient"])
         self.viscosity = float(o["viscosity"] or 0.0)
         self.paper = bool(o["paper_scheme"])
@@ -743,14 +738,7 @@ class Lagrangian(Backend):
         b0 = state.b
         b, volume, u0, h, m, inflow_left, inflow_right = self._gridded(state)
         h_cell = self.volume / np.diff(b0)
-        native = {
-            "node_x": (("node",), b0.copy(),
-                       {"long_name": "position of the material cell boundaries", "kind": "length"}),
-            "node_u": (("node",), u0,
-                       {"long_name": "velocity of the material cell boundaries", "kind": "velocity"}),
-            "cell_h": (("cell",), h_cell,
-                       {"long_name": "thickness of the material cells", "kind": "length"}),
-        }
+        native = {"node_x": b0.copy(), "node_u": u0, "cell_h": h_cell}
         # Margins of the material inside the domain (the domain ends where the
         # material goes on beyond them, as a captured scheme reports it).
         if volume.size == 0 or b[-1] <= p.x_min or b[0] >= p.x_max:

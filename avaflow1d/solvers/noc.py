@@ -134,7 +134,6 @@ class Noc(Backend):
         self.margin_threshold = (
             o.get("margin_threshold") if o.get("margin_threshold") is not None else 1e-3 * p.h_scale
         )
-        self.h_dry = 1e-12 * p.h_scale
         self.dx = p.dx
         self.physics = p.physics
         self.switching = p.physics.switching
