@@ -285,3 +285,35 @@ def test_a_sweep_refuses_to_run_until_rest(tmp_path, write_scene, capsys):
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and 'output.until: "rest" cannot be swept: members share one set of output times' in err
     assert not out.exists()
+
+
+@pytest.mark.parametrize("command", ["run", "rerun", "plot --paper", "sweep"])
+def test_every_command_that_runs_says_when_it_compiles(command, tmp_path, write_scene, monkeypatch):
+    """run, rerun, plot --paper and sweep hand `announce` to their runs (and -q silences it)."""
+    import avaflow1d.driver
+    from avaflow1d.compiling import announce
+
+    heard, real_run = [], avaflow1d.driver.run
+
+    def run(scene, *args, on_compile=None, **kwargs):
+        heard.append(on_compile)
+        return real_run(scene, *args, on_compile=on_compile, **kwargs)
+
+    configs = tmp_path / "configs"
+    configs.mkdir()
+    scene = write_scene(scene_doc(CAP, domain__cells=40, output__times=[0.0, 0.2]), "configs/cap.toml")
+    out = tmp_path / "cap.nc"
+    assert main(["run", str(scene), "-q", "-o", str(out)]) == 0
+    monkeypatch.setattr(avaflow1d.driver, "run", run)
+    argv = {"run": ["run", str(scene), "-o", str(out)],
+            "rerun": ["rerun", str(out)],
+            "plot --paper": ["plot", "--paper", str(tmp_path / "figures"), "--configs", str(configs),
+                             "--no-animation"],
+            "sweep": ["sweep", str(scene), "--vary", "solver.cfl=0.2,0.3", "--workers", "0",
+                      "-o", str(tmp_path / "sweep.nc")]}[command]
+    assert main(argv) == 0
+    assert heard and all(h is announce for h in heard)
+    if command != "plot --paper":   # plot has no -q
+        heard.clear()
+        assert main(argv + ["-q"] + (["--restart"] if command == "sweep" else [])) == 0
+        assert heard and all(h is None for h in heard)

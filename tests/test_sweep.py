@@ -22,7 +22,7 @@ from scenes import CAP, scene_doc
 SMALL = scene_doc(CAP, domain__cells=60, output__times=[0.0, 0.5, 1.0])
 
 #: Variables that differ between two runs of the same member: timing only.
-TIMING = ("run_wall_time_s",)
+TIMING = ("run_wall_time_s", "run_compile_time_s")
 
 
 @pytest.fixture(scope="module")
@@ -95,7 +95,7 @@ def test_expand_values():
 ])
 def test_bad_definitions(small, vary, zipped, message):
     with pytest.raises(SceneError, match=message):
-        plan_sweep(small, vary, zip=zipped)
+        plan_sweep(small, vary, zipped=zipped)
 
 
 def test_plan_members_and_hash(small):
@@ -129,7 +129,7 @@ def test_product_sweep_on_cluster(client, small, tmp_path):
 def test_zipped_sweep_on_cluster(client, small):
     ds = avaflow1d.sweep(small, {"material.basal_friction": "25deg,27deg,29deg",
                                  "release.height": [0.8, 1.0, 1.2]},
-                         zip=True, scheduler=client.scheduler.address, progress=False)
+                         zipped=True, scheduler=client.scheduler.address, progress=False)
     assert ds.sizes["member"] == 3
     np.testing.assert_allclose(ds["material__basal_friction"].values, [25, 27, 29], rtol=1e-14)
     assert ds["release__height"].values.tolist() == [0.8, 1.0, 1.2]
@@ -305,7 +305,7 @@ def test_error_members_are_retried(small, tmp_path, monkeypatch):
 def test_progress_bar_only_on_a_terminal(small):
     import io
 
-    from avaflow1d.sweeps import _Bar
+    from avaflow1d.sweeps.runners import MemberProgress
 
     class Tty(io.StringIO):
         def isatty(self):
@@ -313,10 +313,41 @@ def test_progress_bar_only_on_a_terminal(small):
 
     tty, pipe = Tty(), io.StringIO()
     for stream in (tty, pipe):
-        bar = _Bar(stream)
+        bar = MemberProgress(stream)
         for done, status in enumerate(["success", "failed", "success"], start=1):
             bar(done, 3, status)
         bar.close()
     assert pipe.getvalue() == ""
     last = tty.getvalue().split("\r")[-1]
     assert "[" + "#" * 30 + "] 3/3 members, 1 not successful" in last and last.endswith("\n")
+
+
+def test_zip_keyword_is_a_deprecated_alias(small):
+    """``zip=`` (which shadowed the builtin) still works for one release, with a DeprecationWarning."""
+    vary = {"material.basal_friction": "25deg,27deg", "release.height": [0.8, 1.0]}
+    with pytest.warns(DeprecationWarning, match=r"plan_sweep\(zip=...\) is deprecated.*zipped="):
+        old = plan_sweep(small, vary, zip=True)
+    assert old == plan_sweep(small, vary, zipped=True) and len(old.members) == 2
+    with pytest.warns(DeprecationWarning, match=r"sweep\(zip=...\) is deprecated"):
+        ds = avaflow1d.sweep(small, vary, zip=True, workers=0, progress=False)
+    assert ds.sizes["member"] == 2
+    with pytest.raises(TypeError, match="unexpected keyword argument 'zipp'"):
+        plan_sweep(small, vary, zipp=True)
+
+
+def test_members_carry_their_compile_time_and_say_when_they_compile(small, monkeypatch):
+    """Each member keeps run_compile_time_s (not a global attribute), and on_compile reaches its run."""
+    import avaflow1d.driver
+
+    heard, real_run = [], avaflow1d.driver.run
+
+    def run(scene, *args, on_compile=None, **kwargs):
+        heard.append(on_compile)
+        return real_run(scene, *args, on_compile=on_compile, **kwargs)
+
+    monkeypatch.setattr(avaflow1d.driver, "run", run)
+    ds = avaflow1d.sweep(small, ["solver.cfl=0.2,0.3"], workers=0, progress=False, on_compile=print)
+    assert heard == [print, print]
+    assert ds["run_compile_time_s"].dims == ("member",) and ds["run_compile_time_s"].attrs["units"] == "s"
+    assert np.all(ds["run_compile_time_s"].values >= 0.0)
+    assert "run_compile_time_s" not in ds.attrs

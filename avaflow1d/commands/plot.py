@@ -33,12 +33,14 @@ def configs_dir():
     return os.path.join(os.path.dirname(here), "configs")
 
 
-def paper_figures(folder, configs=None, animation=True, frames=24, runs=None, progress=None):
+def paper_figures(folder, configs=None, animation=True, frames=24, runs=None, progress=None,
+                  on_compile=None):
     """Run every scene in `configs` and draw its figures into `folder`.
 
     Each scene runs as configured, but with `frames` + 1 evenly spaced output
     times to its last one, so that the x-t diagram and the animation have
-    something to show.  With `runs`, the runs' netCDF files are written there.
+    something to show.  With `runs`, the runs' netCDF files are written there;
+    `progress` is called with a line per scene, `on_compile` as by `avaflow1d.run`.
 
     Returns
     -------
@@ -66,7 +68,7 @@ def paper_figures(folder, configs=None, animation=True, frames=24, runs=None, pr
         times = ", ".join(repr(float(t)) for t in [t_end * i / frames for i in range(frames + 1)])
         scene = load_scene(path, [f"output.times=[{times}]"])
         try:
-            ds = run(scene)
+            ds = run(scene, on_compile=on_compile)
         except SimulationFailed as exc:
             ds = exc.dataset
             failed[name] = str(exc)
@@ -94,6 +96,7 @@ _TABLE_HINTS = {"run": "plot it without --table", "sweep": None}
 
 
 def main(args):
+    from ..compiling import announce
     from ..errors import EXIT_BAD_INPUT, EXIT_FAILED_RUN
     from .common import prepare_folder, prepare_output, read_kind
 
@@ -101,7 +104,8 @@ def main(args):
         prepare_folder(args.paper, "figure folder")
         if args.runs:
             prepare_folder(args.runs, "folder of the runs")
-        _, failed = paper_figures(args.paper, args.configs, args.animation, runs=args.runs, progress=print)
+        _, failed = paper_figures(args.paper, args.configs, args.animation, runs=args.runs, progress=print,
+                                  on_compile=announce)
         return EXIT_FAILED_RUN if failed else 0
     if args.table:
         from ..plot import plot_work_precision

@@ -30,13 +30,16 @@ def register(sub):
     r.set_defaults(func=main)
 
 
-def rerun(ds):
+def rerun(ds, on_compile=None):
     """Run the scene of a run's Dataset again with the same solver and options.
 
     Parameters
     ----------
     ds : xarray.Dataset
         A run's Dataset with its provenance attributes.
+    on_compile : callable, optional
+        ``on_compile(estimated_seconds)`` when the run starts compiling kernels
+        (`avaflow1d.run`).
 
     Returns
     -------
@@ -51,12 +54,14 @@ def rerun(ds):
     # Non-finite floats are kept as strings in the JSON (see output.dataset).
     options = {k: float(v) if v in ("inf", "-inf", "nan") else v
                for k, v in json.loads(ds.attrs["solver_options"]).items()}
-    return run(scene, solver=ds.attrs["solver_name"], raise_on_failure=False, **options)
+    return run(scene, solver=ds.attrs["solver_name"], raise_on_failure=False, on_compile=on_compile,
+               **options)
 
 
 def main(args):
     from .._version import __version__
     from ..comparison import compare, format_table
+    from ..compiling import announce
     from .common import prepare_output, read_kind, require_provenance
 
     ds = read_kind(args.file, ("run",), "avaflow1d rerun", _HINTS)
@@ -66,7 +71,7 @@ def main(args):
     if ds.attrs.get("avaflow1d_version") != __version__:
         print(f"avaflow1d: warning: {args.file} was written by avaflow1d "
               f"{ds.attrs.get('avaflow1d_version')}, this is {__version__}", file=sys.stderr)
-    again = rerun(ds)
+    again = rerun(ds, on_compile=None if args.quiet else announce)
     if args.output:
         from ..output.io import write_netcdf
 

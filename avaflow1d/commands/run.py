@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import os
 import sys
-import time
 
 from ..errors import EXIT_FAILED_RUN
 
@@ -25,30 +24,16 @@ def register(sub):
     r.set_defaults(func=main)
 
 
-class _Progress:
-    """A one-line progress bar on a terminal, shown once a run takes over 2 s."""
+def _progress():
+    """The run's progress bar on a terminal (shown once a run takes over 2 s) and its callback."""
+    from ..progress import ProgressBar
 
-    def __init__(self, stream=sys.stderr, delay=2.0):
-        self.stream = stream
-        self.start = time.perf_counter()
-        self.delay = delay
-        self.last = 0.0
-        self.shown = False
+    bar = ProgressBar(delay=2.0)
 
-    def __call__(self, t, t_end):
-        now = time.perf_counter()
-        if now - self.start < self.delay or now - self.last < 0.1 or not self.stream.isatty():
-            return
-        self.last = now
-        frac = t / t_end if t_end > 0 else 1.0
-        bar = "#" * int(30 * frac)
-        self.stream.write(f"\r  [{bar:<30}] t = {t:.4g} / {t_end:.4g}  {now - self.start:5.1f} s")
-        self.stream.flush()
-        self.shown = True
+    def show(t, t_end):
+        bar.update(t / t_end if t_end > 0 else 1.0, lambda: f"t = {t:.4g} / {t_end:.4g}")
 
-    def close(self):
-        if self.shown:
-            self.stream.write("\n")
+    return show, bar
 
 
 def _output_path(args, scene):
@@ -76,7 +61,7 @@ def main(args):
     png = None
     if args.plot is not None:
         png = prepare_output(args.plot or os.path.splitext(out)[0] + ".png", "plot")
-    progress = None if args.quiet else _Progress()
+    progress, bar = (None, None) if args.quiet else _progress()
     status = 0
     try:
         ds = run(scene, progress=progress, on_compile=None if args.quiet else announce)
@@ -85,8 +70,8 @@ def main(args):
         status = EXIT_FAILED_RUN
         print(f"avaflow1d: run failed: {exc}", file=sys.stderr)
     finally:
-        if progress is not None:
-            progress.close()
+        if bar is not None:
+            bar.close()
     write_netcdf(ds, out)
     written = [out]
     if png is not None:

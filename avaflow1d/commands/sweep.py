@@ -47,6 +47,7 @@ def register(sub):
 
 
 def main(args):
+    from ..compiling import announce
     from ..errors import SceneError
     from ..sweeps import sweep
     from .common import prepare_output
@@ -57,8 +58,9 @@ def main(args):
                          "netCDF file")
     start = time.perf_counter()
     try:
-        ds = sweep(args.scene, args.vary, zip=args.zip, scheduler=args.scheduler, workers=args.workers,
-                   output=out, progress=not args.quiet, restart=args.restart, overrides=args.overrides)
+        ds = sweep(args.scene, args.vary, zipped=args.zip, scheduler=args.scheduler, workers=args.workers,
+                   output=out, progress=not args.quiet, restart=args.restart, overrides=args.overrides,
+                   on_compile=None if args.quiet else announce)
     except KeyboardInterrupt:
         print(f"\navaflow1d: sweep interrupted; the finished members are kept in {out}.parts, "
               f"rerun the same command to resume", file=sys.stderr)
