@@ -258,6 +258,27 @@ def test_each_kernel_compiles_once(tmp_path):
     assert literal == []
 
 
+_COMPILES_ORDER3 = _COMPILES.replace(
+    'avaflow1d.run(load_scene(sys.argv[1], ["domain.cells=40", "output.times=[0, 0.5]"]), solver)',
+    'avaflow1d.run(load_scene(sys.argv[1], ["domain.cells=40", "output.times=[0, 0.5]", "solver.order=3", '
+    'f"solver.reconstruction={solver}", "boundaries.right=wall"]))')
+
+
+@pytest.mark.slow
+def test_the_third_order_kernels_compile_once(tmp_path):
+    """From an empty cache, order 3 with weno3 then central3 (and a wall) compiles every kernel once."""
+    assert "solver.order=3" in _COMPILES_ORDER3
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path))
+    out = subprocess.run([sys.executable, "-c", _COMPILES_ORDER3, str(CONFIGS / "parabolic_cap.toml"), "weno3",
+                          "central3"], check=True, capture_output=True, text=True, env=env, cwd=ROOT)
+    compiled = json.loads(out.stdout.strip().splitlines()[-1])
+    names = [name for _, name, _ in compiled]
+    assert "step" in names and "cweno3" in names
+    assert sorted(names) == sorted(set(names)), names   # none twice
+    literal = [(name, args) for _, name, args in compiled if any("Literal" in a for a in args)]
+    assert literal == []
+
+
 # -- the netCDF writer ----------------------------------------------------------------
 
 def _cap(**changes):

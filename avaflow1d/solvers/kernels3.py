@@ -17,7 +17,7 @@ second-order ingredient replaced by a third-order one (docs/third_order.md):
 
 `substep` chains them; `step` takes the pair of substeps of one `Noc` step.  Ghost
 cells, the choice of K per cell, the cut-off and the largest wave speed are the
-functions of `kernels` (`pad`, `cutoff`, `max_speed`), called, not copied.
+functions of `kernels` (`pad`, `cutoff_new_cells`, `max_speed`), called, not copied.
 
 Options are the integer and float arrays of `kernels` extended by the entries
 below (`options`); coefficients are one array ``coef[set, field, cell]`` with the
@@ -34,7 +34,7 @@ import numpy as np
 from numba import njit
 
 from . import kernels as k
-from .kernels import _choose_beta, _friction, _velocity, cutoff, max_speed, pad
+from .kernels import _choose_beta, _friction, _velocity, cutoff_new_cells, max_speed, pad
 
 __all__ = ["options", "coefficients", "reconstruct", "cweno3", "predict", "new_contents",
            "correct", "substep", "step", "half_contents", "point_value"]
@@ -412,6 +412,9 @@ def correct(rc, beta, pv, content, m_content, parity, coef, iopt, fopt, dt):
     Lc = rc.shape[2]
     n = Lc - 2
     dx, h_dry = fopt[k.FOPT_DX], fopt[k.FOPT_H_DRY]
+    # The fields h, m and the first inner cell as int64 values, not literals (a
+    # literal argument compiles a specialisation of its own).
+    field_h, field_m, first_cell = np.int64(0), np.int64(1), np.int64(1)
     lam = dt / dx
     first = 0 if parity == 0 else 1
     count = n + 1 if parity == 0 else n - 1
@@ -476,9 +479,9 @@ def correct(rc, beta, pv, content, m_content, parity, coef, iopt, fopt, dt):
             # At the face: the mean of the two one-sided values of the quadratics
             # at t, moved on by the mean of the two centres' predicted changes
             # (their difference from the face's own is O(dt dx^2)).
-            hh = max(0.5 * (point_value(rc, 0, i, 0.5) + point_value(rc, 0, i + 1, -0.5)
+            hh = max(0.5 * (point_value(rc, field_h, i, 0.5) + point_value(rc, field_h, i + 1, -0.5)
                             + (pv[t, 0, i] - pv[0, 0, i]) + (pv[t, 0, i + 1] - pv[0, 0, i + 1])), 0.0)
-            mm = 0.5 * (point_value(rc, 1, i, 0.5) + point_value(rc, 1, i + 1, -0.5)
+            mm = 0.5 * (point_value(rc, field_m, i, 0.5) + point_value(rc, field_m, i + 1, -0.5)
                         + (pv[t, 1, i] - pv[0, 1, i]) + (pv[t, 1, i + 1] - pv[0, 1, i + 1]))
             uu = _velocity(hh, mm, h_dry)
             drive_f[i] += w * hh * df[i]
@@ -519,8 +522,8 @@ def correct(rc, beta, pv, content, m_content, parity, coef, iopt, fopt, dt):
         m_new[j] = min(max(mnew, -ubound * h_new[j]), ubound * h_new[j])
         # Resting split: a cell formed without any flux remembers its halves.
         if fh[a] == 0.0 and fh[b] == 0.0 and m_new[j] == 0.0:
-            pl = half_contents(rc, 0, a)[1]
-            pr = half_contents(rc, 0, b)[0]
+            pl = half_contents(rc, field_h, a)[1]
+            pr = half_contents(rc, field_h, b)[0]
             rest[j] = 4.0 * (pr - pl)
             any_rest = True
         else:
@@ -532,27 +535,20 @@ def correct(rc, beta, pv, content, m_content, parity, coef, iopt, fopt, dt):
             m_new[count - 1] = 0.0
     # Mass through the boundaries, exact over a pair of substeps (docs/numerics.md).
     if parity == 0:
-        left = dx * (-half_contents(rc, 0, 1)[0] + lam * fh[1])
-        right = dx * (-half_contents(rc, 0, n)[1] - lam * fh[n])
+        left = dx * (-half_contents(rc, field_h, first_cell)[0] + lam * fh[1])
+        right = dx * (-half_contents(rc, field_h, n)[1] - lam * fh[n])
     else:
-        left = dx * (half_contents(rc, 0, 1)[1] + lam * fh[1])
-        right = dx * (half_contents(rc, 0, n)[0] - lam * fh[n])
+        left = dx * (half_contents(rc, field_h, first_cell)[1] + lam * fh[1])
+        right = dx * (half_contents(rc, field_h, n)[0] - lam * fh[n])
     # A wall is closed: its terms cancel over a pair of substeps up to rounding.
     if iopt[k.IOPT_LEFT] == _WALL:
         left = 0.0
     if iopt[k.IOPT_RIGHT] == _WALL:
         right = 0.0
     if iopt[k.IOPT_CUTOFF] != 0:
-        lo = 0 if parity == 1 else 1
-        hi = count if parity == 1 else count - 1
-        before = h_new.copy()
-        if cutoff(h_new, m_new, lo, hi, fopt[k.FOPT_H_MIN]):
-            any_rest = False
-            for j in range(count):
-                if h_new[j] != before[j]:
-                    rest[j] = np.nan
-                elif not np.isnan(rest[j]):
-                    any_rest = True
+        changed, resting = cutoff_new_cells(h_new, m_new, rest, parity, fopt[k.FOPT_H_MIN])
+        if changed:
+            any_rest = resting
     return h_new, m_new, fh, rest, any_rest, left, right
 
 
@@ -581,9 +577,11 @@ def step(h, m, rest, has_rest, coef0, coef1, iopt, fopt, dt):
     Returns (status, h, m, rest, any_rest, left, right, speed) as `kernels.step`.
     """
     half = 0.5 * dt
-    h1, m1, r1, any1, l1, g1 = substep(h, m, 0, rest, has_rest, coef0, iopt, fopt, half)
+    # int64 values, not literals (see `kernels.step`).
+    even, odd = np.int64(0), np.int64(1)
+    h1, m1, r1, any1, l1, g1 = substep(h, m, even, rest, has_rest, coef0, iopt, fopt, half)
     speed = max_speed(h1, m1, coef1, iopt[k.IOPT_SWITCHING] != 0, fopt[k.FOPT_H_DRY])
     if half * speed / fopt[k.FOPT_DX] > fopt[k.FOPT_CFL_LIMIT]:
         return 1, h1, m1, r1, any1, l1, g1, speed
-    h2, m2, r2, any2, l2, g2 = substep(h1, m1, 1, r1, any1, coef1, iopt, fopt, half)
+    h2, m2, r2, any2, l2, g2 = substep(h1, m1, odd, r1, any1, coef1, iopt, fopt, half)
     return 0, h2, m2, r2, any2, l1 + l2, g1 + g2, speed
