@@ -13,105 +13,15 @@ shock positions of both and their differences.
 from __future__ import annotations
 
 import datetime as _dt
-import json
 import os
 
 import numpy as np
 
+from .exact_runs import described_solution, exact_dataset, material_cell_errors
+from .measures import remap, run_edges, shock_position
+
 __all__ = ["compare", "remap", "shock_position", "format_table", "exact_dataset",
            "material_cell_errors", "described_solution"]
-
-
-def remap(values, edges_from, edges_to):
-    """Conservative remap of cell averages to other cells.
-
-    Parameters
-    ----------
-    values : ndarray, shape (..., n)
-        Cell averages on the cells ``[edges_from[j], edges_from[j+1]]``.
-    edges_from : ndarray, shape (n + 1,)
-    edges_to : ndarray, shape (k + 1,)
-        Increasing edges of the target cells.
-
-    Returns
-    -------
-    ndarray, shape (..., k)
-        Averages of the piecewise-constant source over the target cells; the
-        source is 0 outside its cells, so the integral over target cells that
-        cover the source equals the source's.
-    """
-    values = np.asarray(values, dtype=float)
-    e_from = np.asarray(edges_from, dtype=float)
-    e_to = np.asarray(edges_to, dtype=float)
-    # The running integral of a piecewise-constant function is piecewise linear
-    # between source edges, so linear interpolation of it is exact.
-    cumulative = np.concatenate(
-        [np.zeros(values.shape[:-1] + (1,)), np.cumsum(values * np.diff(e_from), axis=-1)], axis=-1
-    )
-    at = np.clip(e_to, e_from[0], e_from[-1])
-    flat = cumulative.reshape(-1, cumulative.shape[-1])
-    integral = np.stack([np.interp(at, e_from, row) for row in flat]).reshape(values.shape[:-1] + (len(e_to),))
-    return np.diff(integral, axis=-1) / np.diff(e_to)
-
-
-def shock_position(x, h, sharpness=0.3, window=3):
-    """Position of the steepest jump of `h` between two wet states, or NaN.
-
-    Parameters
-    ----------
-    x : ndarray
-        Cell centres.
-    h : ndarray
-        Thickness at the centres.
-    sharpness : float
-        A jump counts as a shock when one interface carries at least this
-        fraction of the change between the states `window` cells either side
-        of it, that change is over a tenth of max h, and the profile beyond
-        those states is at least three times flatter than the jump.
-    window : int
-        Half width (cells) of the smeared jump.
-
-    Returns
-    -------
-    float
-        Where h crosses the mean of those two states (linear between centres);
-        NaN where there is no shock (a smooth profile, or a margin to vacuum).
-    """
-    h = np.asarray(h, dtype=float)
-    x = np.asarray(x, dtype=float)
-    n = h.size
-    top = float(np.max(h)) if n else 0.0
-    if n < 2 * window + 2 or not top > 0:
-        return float("nan")
-    jump = np.diff(h)
-    # Only interfaces between wet cells: a margin to vacuum is not a shock.
-    wet = (h[:-1] > 0.05 * top) & (h[1:] > 0.05 * top)
-    if not wet.any():
-        return float("nan")
-    j = int(np.argmax(np.where(wet, np.abs(jump), -1.0)))
-    lo, hi = j - window, j + 1 + window
-    if lo < 0 or hi > n - 1:
-        return float("nan")
-    left, right = h[lo], h[hi]
-    change = right - left
-    # Wet states on both sides (a margin to vacuum is no shock), a large change
-    # carried mostly by one interface, and flat beyond the smeared jump (a
-    # steep but smooth slope, e.g. near a cap's margin, is no shock either).
-    outside = max(abs(jump[lo - 1]) if lo >= 1 else 0.0, abs(jump[hi]) if hi <= n - 2 else 0.0)
-    if (min(left, right) <= 0.05 * top or abs(change) < 0.1 * top or jump[j] * change <= 0
-            or abs(jump[j]) < sharpness * abs(change) or abs(jump[j]) < 3.0 * outside):
-        return float("nan")
-    level = 0.5 * (left + right)
-    seg_h, seg_x = h[lo:hi + 1], x[lo:hi + 1]
-    # The crossing nearest the steepest interface.
-    s = np.sign(seg_h - level)
-    k = np.flatnonzero(s[:-1] * s[1:] <= 0)
-    if k.size == 0:
-        return float(0.5 * (x[j] + x[j + 1]))
-    k = k[np.argmin(np.abs(k + lo - j))]
-    h0, h1 = seg_h[k], seg_h[k + 1]
-    frac = 0.5 if h1 == h0 else (level - h0) / (h1 - h0)
-    return float(seg_x[k] + frac * (seg_x[k + 1] - seg_x[k]))
 
 
 def _open(run):
@@ -121,125 +31,6 @@ def _open(run):
         return run, run.attrs.get("title", "dataset")
     with xr.open_dataset(os.fspath(run), engine="netcdf4") as ds:
         return ds.load(), os.path.basename(os.fspath(run))
-
-
-def _edges(ds):
-    if "x_bounds" in ds:
-        b = ds["x_bounds"].values
-        return np.concatenate([b[:, 0], b[-1:, 1]])
-    x = ds["x"].values
-    mid = 0.5 * (x[1:] + x[:-1])
-    return np.concatenate([[2 * x[0] - mid[0]], mid, [2 * x[-1] - mid[-1]]])
-
-
-def _scene(ds):
-    from .scene import load_scene_dict
-
-    return load_scene_dict(json.loads(ds.attrs["scene_json"]))
-
-
-def exact_dataset(ds):
-    """The exact solution of a run's scene as a run-like Dataset on the run's grid.
-
-    Parameters
-    ----------
-    ds : xarray.Dataset
-        A run's Dataset (its ``scene_json`` provenance is used).
-
-    Returns
-    -------
-    xarray.Dataset
-        h and m (exact cell averages), mass, x_front, x_tail and x_shock at the
-        run's output times.
-
-    Raises
-    ------
-    ValueError
-        If the scene has no exact solution.
-    """
-    import xarray as xr
-
-    from .exact import SimilarityCap, exact_solution
-
-    times = ds["time"].values
-    solution, reason = described_solution(_scene(ds), float(np.max(times, initial=0.0)))
-    if solution is None:
-        raise ValueError(f"no exact solution describes the scene of this run: {reason}")
-    edges = _edges(ds)
-    h, m = zip(*(solution.cell_averages(edges, t) for t in times)) if len(times) else ((), ())
-    h, m = np.asarray(h).reshape(len(times), -1), np.asarray(m).reshape(len(times), -1)
-    cap = isinstance(solution, SimilarityCap)
-    nan = np.full(len(times), np.nan)
-    out = xr.Dataset(
-        {
-            "h": (("time", "x"), h),
-            "m": (("time", "x"), m),
-            "mass": (("time",), (h * np.diff(edges)).sum(axis=1)),
-            "x_front": (("time",), np.asarray(solution.front(times), float) if cap else nan),
-            "x_tail": (("time",), np.asarray(solution.tail(times), float) if cap else nan),
-            "x_shock": (("time",), nan if cap else np.asarray(solution.position(times), float)),
-            "x_bounds": (("x", "nv"), np.stack([edges[:-1], edges[1:]], axis=1)),
-        },
-        coords={"x": ds["x"].values, "time": times},
-    )
-    out.attrs = {"title": f"exact solution ({'cap' if cap else 'shock'})",
-                 "solver_name": "exact", "scene_units": ds.attrs.get("scene_units", "dimensionless")}
-    return out
-
-
-def described_solution(scene, t_end, samples=256):
-    """The exact solution of `scene` if it describes the run up to `t_end`, and why not.
-
-    `avaflow1d.exact.exact_solution` gives the similarity cap of any cap on a plane
-    and the travelling shock of any Riemann release that satisfies the jump
-    condition.  Both take Coulomb friction as a constant deceleration against
-    downslope motion, which is the Savage-Hutter friction only where the material
-    moves downslope: where u < 0 the friction turns round (and where u = 0 it is a
-    threshold).  With a friction angle above 0 the solution therefore describes
-    the scene only while u >= 0 throughout the material; a cap released at rest
-    whose tail moves upslope is not described.
-
-    Parameters
-    ----------
-    scene : Scene
-    t_end : float
-        The last time the comparison needs.
-    samples : int
-        Times in [0, t_end] at which the tail velocity of a cap is checked (on
-        top of t_end itself).
-
-    Returns
-    -------
-    solution : SimilarityCap or TravellingShock or None
-    reason : str
-        Why there is none ("" when there is one).
-    """
-    import math
-
-    from .exact import SimilarityCap, exact_solution
-
-    solution = exact_solution(scene)
-    if solution is None:
-        return None, ("only a cap on a plane (phi = delta or isotropic K, no basal topography) "
-                      "or a travelling shock that satisfies the jump condition has one")
-    if math.tan(scene.material.basal_friction) == 0.0:
-        return solution, ""
-    if isinstance(solution, SimilarityCap):
-        times = np.linspace(0.0, t_end, samples + 1)
-        tail = solution.centre_velocity(times) - np.asarray(solution.spread_rate(times))
-        scale = max(float(np.max(np.abs(solution.centre_velocity(times)))),
-                    float(np.max(np.abs(solution.spread_rate(times)))), 1e-300)
-        bad = np.flatnonzero(tail < -1e-9 * scale)
-        if bad.size:
-            t = times[bad[0]]
-            return None, (f"the cap's tail moves upslope (u = {tail[bad[0]]:.3g} at t = {t:.4g}), "
-                          f"where friction acts the other way than the similarity solution assumes")
-        return solution, ""
-    rel = scene.release
-    if min(rel.left_u, rel.right_u) < 0.0:
-        return None, (f"material moves upslope (left_u = {rel.left_u:g}, right_u = {rel.right_u:g}), "
-                      f"where friction acts the other way than the travelling shock assumes")
-    return solution, ""
 
 
 def _common_times(ta, tb):
@@ -317,7 +108,7 @@ def compare(a, b=None, tolerance=None, exact=False):
     if ia.size == 0:
         raise ValueError("the two runs share no output time")
     times = da["time"].values[ia]
-    ea, eb = _edges(da), _edges(db)
+    ea, eb = run_edges(da), run_edges(db)
     same_grid = ea.shape == eb.shape and np.array_equal(ea, eb)
     # The coarser grid: remapping a fine field onto coarse cells is conservative
     # and loses nothing the coarse run could resolve.
@@ -484,28 +275,3 @@ def format_table(diff):
     return "\n".join(lines)
 
 
-def material_cell_errors(ds, exact):
-    """E (84) on a Lagrangian run's own material cells, per output time.
-
-    Parameters
-    ----------
-    ds : xarray.Dataset
-        A ``lagrangian`` run (native ``node_x`` and ``cell_h``).
-    exact : SimilarityCap
-        The exact solution.
-
-    Returns
-    -------
-    average, centre : ndarray
-        Against the exact averages over the material cells, and against the exact
-        values at their centres (the measure that reproduces the paper's columns).
-    """
-    average, centre = [], []
-    for t in ds.time.values:
-        b = ds.node_x.sel(time=t).values
-        h = ds.cell_h.sel(time=t).values
-        hbar, _ = exact.cell_averages(b, t)
-        hc = exact.h(0.5 * (b[1:] + b[:-1]), t)
-        average.append(np.abs(h - hbar).sum() / hbar.sum())
-        centre.append(np.abs(h - hc).sum() / hc.sum())
-    return np.array(average), np.array(centre)

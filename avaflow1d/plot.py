@@ -49,11 +49,11 @@ def _exact(ds):
     """The exact solution of the scene stored in the Dataset, or None.
 
     None too where the solution does not describe the run
-    (`avaflow1d.comparison.described_solution`): a figure must not draw a curve
+    (`avaflow1d.exact_runs.described_solution`): a figure must not draw a curve
     that is not the scene's solution.
     """
     try:
-        from .comparison import described_solution
+        from .exact_runs import described_solution
 
         t_end = float(np.max(ds["time"].values, initial=0.0))
         return described_solution(_scene(ds), t_end)[0]
@@ -188,7 +188,7 @@ def plot_profiles(ds, path, exact=True):
 
 
 def _shock_track(ds):
-    from .comparison import shock_position
+    from .measures import shock_position
 
     x = ds["x"].values
     return np.array([shock_position(x, h) for h in ds["h"].values])
