@@ -195,17 +195,9 @@ def _shock_track(ds):
 
 
 def plot_xt(ds, path):
-    """x-t diagram of h with the front, tail and shock tracks.
+    """Draw the x-t diagram of a run's h, with its front, tail and shock tracks.
 
-    Parameters
-    ----------
-    ds : xarray.Dataset
-    path : str
-        PNG file to write (atomically).
-
-    Returns
-    -------
-    str
+    `ds` is a run's Dataset; `path`, the PNG file written (atomically), is returned.
     """
     x_edges = np.concatenate([ds["x_bounds"].values[:, 0], ds["x_bounds"].values[-1:, 1]])
     t = ds["time"].values
@@ -236,17 +228,9 @@ def plot_xt(ds, path):
 
 
 def plot_margins(ds, path):
-    """Front, tail (and shock) tracks against time, with the exact ones where the scene has them.
+    """Draw a run's front, tail (and shock) against time, with the exact tracks where the scene has them.
 
-    Parameters
-    ----------
-    ds : xarray.Dataset
-    path : str
-        PNG file to write (atomically).
-
-    Returns
-    -------
-    str
+    `ds` is a run's Dataset; `path`, the PNG file written (atomically), is returned.
     """
     from .exact import SimilarityCap, TravellingShock
 

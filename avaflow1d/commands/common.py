@@ -83,10 +83,12 @@ def read_kind(path, accepted, command, hints=None):
     Returns
     -------
     xarray.Dataset
+        The file's Dataset, loaded.
 
     Raises
     ------
     SceneError
+        If the file cannot be read or is of a kind `command` does not take.
     """
     from ..errors import SceneError
 

@@ -15,17 +15,8 @@ from ..errors import SceneError
 from ..keys import fmt
 from ..topography import track_extent
 from .files import dem_track
-from .model import (
-    Boundaries,
-    CapRelease,
-    Domain,
-    Material,
-    OutputSpec,
-    RiemannRelease,
-    SolverSpec,
-    TableRelease,
-    Topography,
-)
+from .model import (Boundaries, CapRelease, Domain, Material, OutputSpec, RiemannRelease, SolverSpec,
+                    TableRelease, Topography)
 
 __all__ = ["build"]
 
