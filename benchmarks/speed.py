@@ -1,4 +1,4 @@
-"""Speed benchmarks of avaflow1d, as ratios measured in one run (issue 6).
+"""Speed benchmarks of avaflow1d, as ratios measured in one run.
 
     python benchmarks/speed.py [--quick] [-o benchmarks/results/speed.txt]
 

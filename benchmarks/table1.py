@@ -1,6 +1,6 @@
 """Table I of Tai et al. (2002) reproduced with noc-ft, beside the paper's figures.
 
-Runs the parabolic cap (SPEC 2.2) on [0, 320/9] with 100, 200 and 400 cells (the
+Runs the parabolic cap (docs/theory.md, "The paper's test problems", 2) on [0, 320/9] with 100, 200 and 400 cells (the
 paper's dx = 32/90, 32/180, 32/360), CFL 0.3, unlimited central slopes inside, and
 prints the error (84) against exact cell averages and against exact centre values
 at t = 1, 2, 4, 6, 8, with the orders, in the paper's unit of 1e-4.  Then: the

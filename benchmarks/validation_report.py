@@ -110,12 +110,12 @@ def main(argv=None):
         f"Generated {dt.date.today().isoformat()} by `python benchmarks/validation_report.py` "
         f"(avaflow1d {avaflow1d.__version__}); every figure comes from a run made by that command.",
         "",
-        "## Table I: the parabolic cap (SPEC 2.2), noc-ft",
+        "## Table I: the parabolic cap (problem 2), noc-ft",
         "", "```text", _script("table1.py"), "```", "",
         "## Table I: the Lagrangian columns",
         "", "```text", _script("table1_lagrangian.py"), "```", "",
-        "## Travelling shock (SPEC 6.1), noc, CFL 0.45, against the exact shock", "", shock_section(folder),
-        "## Problem 3: cap to run-out, 180 cells, CFL 0.4 (SPEC 6.3)", "", runout_section(folder),
+        "## Travelling shock (problem 1), noc, CFL 0.45, against the exact shock", "", shock_section(folder),
+        "## Problem 3: cap to run-out, 180 cells, CFL 0.4", "", runout_section(folder),
         "## Work and precision", "", work_precision_section(folder),
         "## Hard-case suite (the 10^5-step runs are in the test suite)", "", hard_cases_section(),
     ]

@@ -53,7 +53,7 @@ def test_c_reference_is_the_same_step(tmp_path):
 
 
 def test_work_precision_compares_at_equal_degrees_of_freedom():
-    """Issue 14: the Lagrangian backend runs with N material cells at resolution N (before:
+    """The Lagrangian backend runs with N material cells at resolution N (before:
     the cells the release covers on the N-cell grid, 18 at N = 100), and each row says
     what N counts."""
     import avaflow1d

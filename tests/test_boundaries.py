@@ -114,7 +114,7 @@ def test_the_tolerance_is_round_off_of_the_mass_scale():
             budget.update(0.0, -0.5 * budget.tolerance * (i + 1), float(i))
 
 
-# -- the cases ---------------------------------------------------------------
+# -- the boundary rule in every backend ------------------------------------------------
 
 @pytest.mark.parametrize("solver", list(solvers), ids=str)
 def test_a_cap_sliding_into_a_wall_never_passes_through_it(solver):

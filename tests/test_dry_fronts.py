@@ -66,7 +66,7 @@ CONTOUR = 2.0 * C0 * T - 3.0 * math.sqrt(G * 1e-3) * T
 
 #: Ritter at t = 20 s, before: distance [m] of the centre of the last cell with
 #: h > 1e-3 m behind CONTOUR, and the relative L1 error of h against exact cell
-#: averages.  (The issue quotes 10.5 m and 5.5 m at 6400 cells; the centre of the last
+#: averages.  (Measured as h crossing 1e-3 m: 10.5 m and 5.5 m at 6400 cells; the centre of the last
 #: cell gives 10.71 m and 5.71 m, h crossing 1e-3 m interpolated between centres 10.51 m
 #: and 5.62 m.)  Now: MC 5.08 m at 6400 cells, the rest unchanged.
 RITTER_BEFORE = {

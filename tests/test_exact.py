@@ -1,4 +1,4 @@
-"""Exact solutions against SPEC's check values and independent integration."""
+"""Exact solutions against the check values of docs/theory.md and independent integration."""
 
 import math
 

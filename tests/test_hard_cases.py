@@ -1,4 +1,4 @@
-"""Hard cases every backend must survive (issue 5's suite), parametrised over the registry.
+"""Hard cases every backend must survive, parametrised over the registry.
 
 Each case asserts numbers: positivity, mass to round-off (with what crossed the
 boundaries counted), no NaN, ordered margins, and rest where rest is the answer.

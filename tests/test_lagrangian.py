@@ -59,8 +59,8 @@ def table1_default():
 
 
 # Measured, not reachable with initial data per (80) (see docs/lagrangian.md): the paper's
-# early Lag columns grow in time, ours are flat at 1/(2 N^2).  The assertion is left as the
-# issue states it; these cases are expected to fail until the discrepancy is resolved.
+# early Lag columns grow in time, ours are flat at 1/(2 N^2).  The assertion is the paper's
+# figure; these cases are expected to fail until the discrepancy is resolved.
 _UNREACHED = {(16, 1.0): "19.19 vs 17.13 (+12 %)", (32, 1.0): "4.85 vs 2.937 (+65 %)",
               (32, 2.0): "4.87 vs 3.664 (+33 %)", (32, 4.0): "4.88 vs 4.413 (+10.5 %)"}
 
@@ -176,7 +176,7 @@ def test_default_scheme_is_exact_for_the_similarity_cap(table1_default):
 
 
 def test_gridded_cap_is_second_order():
-    """Issue 14: the h written on the grid (the work-precision measure) at order >= 1.8.
+    """The h written on the grid (the work-precision measure) at order >= 1.8.
 
     Before: the piecewise-constant remap, E = 3.39e-2, 1.65e-2, 8.30e-3, 4.13e-3 (order 1.0).
     """
@@ -264,7 +264,7 @@ def test_shock_run_is_deterministic(shocks):
 
 @pytest.mark.parametrize("paper", [True, False], ids=["paper", "default"])
 def test_shock_inflow_enters_and_mass_budget_holds(paper, shocks):
-    """Issue 15: `inflow` lets the scene's boundary state in (before: none entered, the
+    """`inflow` lets the scene's boundary state in (before: none entered, the
     grid upslope of x = 7.9 stayed empty)."""
     ds = shocks[0.0] if paper else shock_run(0.0, paper=False)
     h_in, u_in = 0.3, 1.3148317
@@ -407,7 +407,7 @@ def test_walls_hold_the_end_boundaries():
     assert np.all(ds.node_u.sel(time=2.0).values == 0.0)
 
 
-# -- a finite-depth edge: Ritter's dam break (issue 14) --------------------------------
+# -- a finite-depth edge: Ritter's dam break -------------------------------------------
 G, H0 = 9.81, 10.0
 C0 = math.sqrt(G * H0)
 
@@ -429,7 +429,7 @@ def ritter(cells, left="wall", t=20.0, **solver):
 
 
 def test_dam_break_front_moves_at_twice_the_wave_speed():
-    """Issue 14: the front of a finite-depth edge at 2 c0 t within 1 % with 1600 material
+    """The front of a finite-depth edge at 2 c0 t within 1 % with 1600 material
     cells, the error falling with refinement.  Before (the published margin rule):
     +18.3, +40.3, +49.2 m at 100, 400, 1600 cells (about 22.3 m/s against 19.81)."""
     exact = 2.0 * C0 * 20.0
@@ -446,7 +446,7 @@ def test_dam_break_front_moves_at_twice_the_wave_speed():
 
 
 def test_dam_break_with_a_free_upslope_end_keeps_its_mass():
-    """Issue 15: with `free` ends 12 % of the mass ran out of the domain; the rarefaction
+    """Before the boundary rule, `free` ends let 12 % of the mass run out; the rarefaction
     has not reached x = -500 by t = 20 s, so nothing may leave."""
     ds = ritter(400, left="free")
     np.testing.assert_allclose(ds.mass.values, H0 * 500.0, rtol=1e-13)
@@ -454,7 +454,7 @@ def test_dam_break_with_a_free_upslope_end_keeps_its_mass():
     assert float(ds.x_tail[-1]) == -500.0
 
 
-# -- rest (issue 15) -------------------------------------------------------------------
+# -- rest ---------------------------------------------------------------------------------
 def block_on_flat_ground(times, cells=None):
     """A 4 m block against an upslope wall on flat ground, delta = 20 < phi = 30 (K switches)."""
     doc = {
@@ -503,7 +503,7 @@ def test_pile_against_a_downslope_wall_comes_to_rest():
     np.testing.assert_allclose(ds.mass.values, 80.0 / 3.0, rtol=1e-13)
 
 
-# -- walls and open ends (issue 15) ----------------------------------------------------
+# -- walls and open ends -------------------------------------------------------------------
 def test_a_wall_the_release_does_not_touch_stops_the_material():
     """Before: the cap passed through the downslope wall (all of it "left through the wall",
     x_front at 39 km in a 300 m domain)."""

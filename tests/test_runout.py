@@ -1,5 +1,5 @@
 """The paper's problem 3 (configs/runout.toml): an avalanche comes to rest on the run-out
-and a shock travels back upslope (SPEC 6.3, issue 5)."""
+and a shock travels back upslope (docs/theory.md, "The paper's test problems", 3)."""
 
 
 import numpy as np
@@ -83,7 +83,7 @@ def stopping_time(ds, tol=1e-10):
 
 @pytest.mark.parametrize("cells", [180, 360])
 def test_noc_ft_deposit_does_not_creep(cells):
-    """Issue 5: once stopped, |u| <= 1e-10 everywhere and h changes by less than 1e-6
+    """Once stopped, |u| <= 1e-10 everywhere and h changes by less than 1e-6
     (relative L1) until 10 times the stopping time."""
     ds = avaflow1d.run(CONFIGS / "runout.toml", solver="noc-ft",
                        overrides=[f"domain.cells={cells}", f"output.times={LONG}"])

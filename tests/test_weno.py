@@ -1,4 +1,4 @@
-"""Central WENO reconstructions (SPEC 4.1): kernels and the cap's crest (paper Figs. 12-13)."""
+"""Central WENO reconstructions (docs/numerics.md, "Reconstructions"): kernels and the cap's crest (paper Figs. 12-13)."""
 
 import numpy as np
 import pytest

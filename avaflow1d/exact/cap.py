@@ -1,4 +1,4 @@
-"""The parabolic similarity solution on a plane (SPEC section 2.2, (15)-(32))."""
+"""The parabolic similarity solution on a plane (paper (15)-(32); docs/theory.md, "Exact solutions")."""
 
 from __future__ import annotations
 

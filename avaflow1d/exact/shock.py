@@ -1,4 +1,4 @@
-"""The travelling shock of SPEC section 2.1 (jump conditions (9)-(14))."""
+"""The travelling shock (jump conditions (9)-(14); docs/theory.md, "Exact solutions")."""
 
 from __future__ import annotations
 

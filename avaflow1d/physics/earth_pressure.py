@@ -1,4 +1,4 @@
-"""Earth pressure coefficients of Savage-Hutter theory (SPEC (6))."""
+"""Earth pressure coefficients of Savage-Hutter theory (paper (5), (6))."""
 
 from __future__ import annotations
 

@@ -19,10 +19,10 @@ def flux(h, m, u, beta):
 
 
 def wave_speed(h, u, beta):
-    """Largest characteristic speed |u| + sqrt(beta h) (SPEC (8))."""
+    """Largest characteristic speed |u| + sqrt(beta h) (paper (7), (8))."""
     return np.abs(u) + np.sqrt(beta * np.maximum(h, 0.0))
 
 
 def jacobian_times(h, u, beta, dh, dm):
-    """A(w) (dh, dm) with A = [[0, 1], [beta h - u^2, 2u]] (SPEC (47))."""
+    """A(w) (dh, dm) with A = [[0, 1], [beta h - u^2, 2u]] (paper (47))."""
     return dm, (beta * h - u * u) * dh + 2.0 * u * dm

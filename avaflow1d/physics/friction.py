@@ -1,6 +1,6 @@
 """Coulomb basal friction: limit tan(delta) g cos(zeta) per unit thickness.
 
-The backends apply it as a threshold (SPEC section 1): it can stop material and hold
+The backends apply it as a threshold (docs/rest.md §1): it can stop material and hold
 it at rest, but never reverses the velocity within a step.
 """
 

@@ -1,4 +1,4 @@
-"""The Nessyahu-Tadmor non-oscillatory central (NOC) scheme (SPEC section 4).
+"""The Nessyahu-Tadmor non-oscillatory central (NOC) scheme (paper (41)-(49); docs/numerics.md).
 
 One elementary step maps cell averages on a grid to the grid staggered by dx/2;
 `Noc.step` takes two of them, so every state the driver sees lives on the cells of
@@ -19,7 +19,7 @@ from .reconstruct import SLOPES, WENO_EPS
 
 __all__ = ["Noc", "NocState", "margins_by_threshold"]
 
-#: Hard stability limit of the staggered scheme (SPEC (49)).
+#: Hard stability limit of the staggered scheme (49).
 CFL_LIMIT = 0.5
 #: Relative size below which a velocity difference is taken as zero (choice of K).
 _ROUNDING = 1e-10
@@ -57,7 +57,7 @@ class NocState:
 def threshold_friction(m_trial, limit):
     """Apply Coulomb friction as a threshold: stop if |m| <= limit, else reduce |m|.
 
-    Friction never reverses the momentum of a step (SPEC section 1).
+    Friction never reverses the momentum of a step (docs/rest.md §1).
     """
     return np.sign(m_trial) * np.maximum(np.abs(m_trial) - limit, 0.0)
 
@@ -98,7 +98,7 @@ class Noc(Backend):
     With a quadratic reconstruction (weno3, central3) the staggered averages are
     still exact integrals (the centred quadratic part has zero mean over each half
     cell), and the predictor and the quarter-point sources use the point values of
-    R_j (SPEC 4.1).
+    R_j (docs/numerics.md, "Reconstructions").
     """
 
     name = "noc"
@@ -327,7 +327,7 @@ class Noc(Backend):
                                        self.switching, self.h_dry))
 
     def _substep(self, state, dt):
-        """One staggered NT step of length dt (SPEC (42)-(47))."""
+        """One staggered NT step of length dt (paper (42)-(47))."""
         rest = state.rest
         k, coef, iopt, fopt = ((self._k3, self._coef3, self._iopt3, self._fopt3) if self._k3 is not None
                                else (self._k, self._coef_array, self._iopt, self._fopt))

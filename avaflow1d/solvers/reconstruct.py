@@ -63,15 +63,15 @@ SLOPES = {
 }
 
 
-# -- central WENO (Levy, Puppo & Russo 1999; SPEC section 4.1) ------------------
-#: Regularisation eps_w of the smoothness indicators (SPEC 4.1, Levy-Puppo-Russo).
+# -- central WENO (Levy, Puppo & Russo 1999; docs/numerics.md, "Reconstructions") --
+#: Regularisation eps_w of the smoothness indicators (Levy, Puppo & Russo 1999).
 #: It is absolute, for data of order one: where the squared differences fall below
 #: it (a smooth crest), the weights return to the linear ones C_k, which is what
-#: keeps weno3 from clipping the cap's maximum.  SPEC's ~1e-6 is too small for the
+#: keeps weno3 from clipping the cap's maximum.  The usual ~1e-6 is too small for the
 #: thin cap of Table I (h ~ 0.2, differences ~ 1e-3 per cell at 400 cells): weno3
 #: then leaves 3 local maxima on the crest at t = 8 (minmod: 4); 1e-5 leaves one
 #: (tests/test_weno.py) and keeps the shock's overshoot at 4.6e-4 (1e-4 gives
-#: 1.1e-3, over the core acceptance's 1e-3).
+#: 1.1e-3).
 WENO_EPS = 1e-5
 
 
@@ -84,7 +84,7 @@ def weno2(w):
 
 
 def weno3_coefficients(w):
-    """Slope B and curvature C of the central WENO quadratic R_j of SPEC 4.1.
+    """Slope B and curvature C of the central WENO quadratic R_j (docs/numerics.md, "Reconstructions").
 
     R_j(y) = w_j - C/12 + B y/dx + C (y/dx)^2 keeps the cell average w_j.  The
     weights are C_L = C_R = 1/4, C_C = 1/2 with the smoothness indicators

@@ -1,5 +1,5 @@
 /* Reference implementation of one interior staggered Nessyahu-Tadmor step of the
- * 1-D Savage-Hutter equations (SPEC (42)-(47)), the same arithmetic as
+ * 1-D Savage-Hutter equations (the paper's (42)-(47)), the same arithmetic as
  * avaflow1d.solvers.noc for interior cells: minmod slopes, slope guard |h'| <= 2h,
  * Jacobian predictor, Coulomb friction as a threshold, sources at the quarter
  * points, draining-free interior (the limiter is inactive in smooth flow).
