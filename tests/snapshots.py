@@ -122,7 +122,8 @@ def differences(actual, expected, rtol=1e-12):
     """What differs between two snapshots: a list of one-line descriptions (empty: none).
 
     Numbers agree to `rtol` relative to the largest magnitude of each variable
-    (NaN where NaN); strings and integers exactly; names, dims and shapes exactly.
+    (NaN where NaN); strings and integers exactly; names, dims, shapes and the
+    kinds of the dtypes (float, integer, string) exactly.
     """
     out = []
     for kind, a, b in (("data variable", actual.data_vars, expected.data_vars),
@@ -136,6 +137,10 @@ def differences(actual, expected, rtol=1e-12):
                 out.append(f"{name}: dims {va.dims} {va.shape}, stored {vb.dims} {vb.shape}")
                 continue
             x, y = va.values, vb.values
+            kinds = [{"U": "O", "S": "O"}.get(v.dtype.kind, v.dtype.kind) for v in (x, y)]
+            if kinds[0] != kinds[1]:
+                out.append(f"{name}: dtype {x.dtype}, stored {y.dtype}")
+                continue
             if x.dtype.kind in "fc" or y.dtype.kind in "fc":
                 x, y = x.astype(float), y.astype(float)
                 scale = float(np.nanmax(np.abs(y))) if np.isfinite(y).any() else 1.0
