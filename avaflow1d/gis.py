@@ -37,7 +37,7 @@ import os
 import numpy as np
 
 from .errors import SceneError
-from .wkb import wkb_lines
+from .wkb import wkb_lines, wkb_linestring, wkb_point
 
 __all__ = [
     "INSTALL",
@@ -410,3 +410,19 @@ def resolve(name, base_dir):
     """`name` relative to `base_dir` (absolute names as they are), as an absolute path."""
     path = name if os.path.isabs(name) or base_dir is None else os.path.join(base_dir, name)
     return os.path.abspath(path)
+
+
+#: Names that moved to `avaflow1d.layers` (writing a run as GIS layers); kept here for
+#: one release, with a DeprecationWarning.
+_MOVED = ("run_layers", "layer_paths", "write_layers", "DRIVERS", "PEAK_VARIABLES")
+
+
+def __getattr__(name):
+    if name in _MOVED:
+        import importlib
+        import warnings
+
+        warnings.warn(f"avaflow1d.gis.{name} is deprecated and will be removed in the next release; "
+                      f"use avaflow1d.layers.{name}", DeprecationWarning, stacklevel=2)
+        return getattr(importlib.import_module("avaflow1d.layers"), name)
+    raise AttributeError(f"module 'avaflow1d.gis' has no attribute {name!r}")

@@ -106,3 +106,21 @@ def test_the_graph_is_read():
     assert {"avaflow1d.keys", "avaflow1d.solvers.base", "avaflow1d.solvers.kernels3"} <= noc
     driver = imports("avaflow1d.driver", known["avaflow1d.driver"], known)
     assert "avaflow1d.output.dataset" in driver     # imported inside `run`
+
+
+def test_names_that_moved_down_or_up_still_answer_for_one_release():
+    """What moved to keep the layers (GIS layers out of gis.py, the attribute tables into
+    variables.py) is still found where it was, with a DeprecationWarning."""
+    import pytest
+
+    from avaflow1d import gis, layers
+    from avaflow1d.output import attrs
+
+    with pytest.warns(DeprecationWarning, match="use avaflow1d.layers.run_layers"):
+        assert gis.run_layers is layers.run_layers
+    with pytest.warns(DeprecationWarning, match="avaflow1d.variables"):
+        table = attrs.VARIABLES
+    assert table["zeta"] == {"kind": "angle", "long_name": "inclination of the track",
+                             "standard_name": "ground_slope_angle"}
+    with pytest.raises(AttributeError):
+        gis.no_such_name

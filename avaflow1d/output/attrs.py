@@ -7,7 +7,7 @@ run or ``"1"`` for a dimensionless one (angles stay in degrees either way), and
 
 from __future__ import annotations
 
-from ..variables import RUN
+from ..variables import DIFF, RUN, TABLE
 
 __all__ = [
     "UNITS",
@@ -170,3 +170,20 @@ def crs_attributes(crs):
             warnings.simplefilter("ignore")  # pyproj notes CF-inexpressible parameters
             out = pyproj.CRS.from_user_input(text).to_cf()
     return {"long_name": RUN["crs"].long_name, **out, "crs_input": text}
+
+
+#: The attribute tables of before `avaflow1d.variables` (name -> dict(kind, long_name,
+#: ...)), derived from the declarations; kept for one release, with a DeprecationWarning.
+_TABLES = {"VARIABLES": RUN, "DIFF_VARIABLES": DIFF, "TABLE_VARIABLES": TABLE}
+
+
+def __getattr__(name):
+    if name in _TABLES:
+        import warnings
+
+        warnings.warn(f"avaflow1d.output.attrs.{name} is deprecated and will be removed in the next "
+                      "release; the declarations are in avaflow1d.variables", DeprecationWarning, stacklevel=2)
+        return {v.name: dict(kind=v.kind, long_name=v.long_name,
+                             **({"standard_name": v.standard_name} if v.standard_name else {}), **v.attrs)
+                for v in _TABLES[name].values()}
+    raise AttributeError(f"module 'avaflow1d.output.attrs' has no attribute {name!r}")

@@ -39,6 +39,7 @@ from .layout import (
     IOPT_REST_ACTIVE, IOPT_RIGHT, IOPT_SIZE, IOPT_SWITCHING, IOPT_U2, IOPT_WET_DRY, LEFT, RECON,
     RESIST, RESIST_U2, RIGHT, SIDE,
 )
+from .layout import _FREE, _INFLOW, _OUTFLOW, _WALL
 from .pointwise import _friction, _held, _minmod2, _velocity
 from .predictor import _choose_beta, predict
 from .reconstruction import _positive, _weno3_weights, _wet_dry, reconstruct, reconstruct_pair, slopes
