@@ -49,11 +49,11 @@ def _exact(ds):
     """The exact solution of the scene stored in the Dataset, or None.
 
     None too where the solution does not describe the run
-    (`avaflow1d.comparison.described_solution`): a figure must not draw a curve
+    (`avaflow1d.exact_runs.described_solution`): a figure must not draw a curve
     that is not the scene's solution.
     """
     try:
-        from .comparison import described_solution
+        from .exact_runs import described_solution
 
         t_end = float(np.max(ds["time"].values, initial=0.0))
         return described_solution(_scene(ds), t_end)[0]
@@ -188,24 +188,16 @@ def plot_profiles(ds, path, exact=True):
 
 
 def _shock_track(ds):
-    from .comparison import shock_position
+    from .measures import shock_position
 
     x = ds["x"].values
     return np.array([shock_position(x, h) for h in ds["h"].values])
 
 
 def plot_xt(ds, path):
-    """x-t diagram of h with the front, tail and shock tracks.
+    """Draw the x-t diagram of a run's h, with its front, tail and shock tracks.
 
-    Parameters
-    ----------
-    ds : xarray.Dataset
-    path : str
-        PNG file to write (atomically).
-
-    Returns
-    -------
-    str
+    `ds` is a run's Dataset; `path`, the PNG file written (atomically), is returned.
     """
     x_edges = np.concatenate([ds["x_bounds"].values[:, 0], ds["x_bounds"].values[-1:, 1]])
     t = ds["time"].values
@@ -236,17 +228,9 @@ def plot_xt(ds, path):
 
 
 def plot_margins(ds, path):
-    """Front, tail (and shock) tracks against time, with the exact ones where the scene has them.
+    """Draw a run's front, tail (and shock) against time, with the exact tracks where the scene has them.
 
-    Parameters
-    ----------
-    ds : xarray.Dataset
-    path : str
-        PNG file to write (atomically).
-
-    Returns
-    -------
-    str
+    `ds` is a run's Dataset; `path`, the PNG file written (atomically), is returned.
     """
     from .exact import SimilarityCap, TravellingShock
 

@@ -11,7 +11,7 @@ import pytest
 import avaflow1d
 from avaflow1d.exact import exact_solution
 from avaflow1d.scene import load_scene, load_scene_dict
-from conftest import CONFIGS
+from scenes import CONFIGS
 
 TABLE_TIMES = [0.0, 1.0, 2.0, 4.0, 6.0, 8.0]
 

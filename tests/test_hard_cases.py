@@ -1,4 +1,4 @@
-"""Hard cases every backend must survive (issue 5's suite), parametrised over the registry.
+"""Hard cases every backend must survive, parametrised over the registry.
 
 Each case asserts numbers: positivity, mass to round-off (with what crossed the
 boundaries counted), no NaN, ordered margins, and rest where rest is the answer.
@@ -15,7 +15,7 @@ import avaflow1d
 from avaflow1d.errors import SimulationFailed
 from avaflow1d.scene import load_scene_dict
 from avaflow1d.solvers import solvers
-from conftest import CAP, scene_doc
+from scenes import CAP, scene_doc
 
 BACKENDS = sorted(solvers)
 

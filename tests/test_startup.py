@@ -20,7 +20,7 @@ import xarray as xr
 import avaflow1d
 from avaflow1d.output.io import direct_writable, to_netcdf4, write_netcdf
 from avaflow1d.scene import load_scene_dict
-from conftest import CAP, CONFIGS, PHYSICAL, ROOT, SHOCK, map_profile, scene_doc
+from scenes import CAP, CONFIGS, PHYSICAL, ROOT, SHOCK, map_profile, scene_doc
 
 #: Modules `avaflow1d run` of a dimensionless scene must not load.  (numba
 #: imports scipy.linalg; with dask installed xarray imports dask.array for any
@@ -253,6 +253,27 @@ def test_each_kernel_compiles_once(tmp_path):
     compiled = json.loads(out.stdout.strip().splitlines()[-1])
     names = [name for _, name, _ in compiled]
     assert "step" in names and "substep" in names
+    assert sorted(names) == sorted(set(names)), names   # none twice
+    literal = [(name, args) for _, name, args in compiled if any("Literal" in a for a in args)]
+    assert literal == []
+
+
+_COMPILES_ORDER3 = _COMPILES.replace(
+    'avaflow1d.run(load_scene(sys.argv[1], ["domain.cells=40", "output.times=[0, 0.5]"]), solver)',
+    'avaflow1d.run(load_scene(sys.argv[1], ["domain.cells=40", "output.times=[0, 0.5]", "solver.order=3", '
+    'f"solver.reconstruction={solver}", "boundaries.right=wall"]))')
+
+
+@pytest.mark.slow
+def test_the_third_order_kernels_compile_once(tmp_path):
+    """From an empty cache, order 3 with weno3 then central3 (and a wall) compiles every kernel once."""
+    assert "solver.order=3" in _COMPILES_ORDER3
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path))
+    out = subprocess.run([sys.executable, "-c", _COMPILES_ORDER3, str(CONFIGS / "parabolic_cap.toml"), "weno3",
+                          "central3"], check=True, capture_output=True, text=True, env=env, cwd=ROOT)
+    compiled = json.loads(out.stdout.strip().splitlines()[-1])
+    names = [name for _, name, _ in compiled]
+    assert "step" in names and "cweno3" in names
     assert sorted(names) == sorted(set(names)), names   # none twice
     literal = [(name, args) for _, name, args in compiled if any("Literal" in a for a in args)]
     assert literal == []

@@ -1,4 +1,4 @@
-"""Central WENO reconstructions (SPEC 4.1): kernels and the cap's crest (paper Figs. 12-13)."""
+"""Central WENO reconstructions (docs/numerics.md, "Reconstructions"): kernels and the cap's crest (paper Figs. 12-13)."""
 
 import numpy as np
 import pytest
@@ -8,7 +8,7 @@ from avaflow1d.exact import exact_solution
 from avaflow1d.scene import load_scene_dict
 from avaflow1d.solvers.reconstruct import (RECONSTRUCTIONS, WENO_EPS, half_contents, one_sided_quadratic,
                                            point_value, weno2, weno3_coefficients)
-from conftest import CAP, scene_doc
+from scenes import CAP, scene_doc
 
 
 def test_linear_data_are_reproduced():

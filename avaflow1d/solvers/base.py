@@ -1,7 +1,7 @@
 """What every backend provides, and the numeric problem it is given.
 
 A backend is a class with a `name`, a one-line `description`, an `OPTIONS` table
-(`avaflow1d.scene.schema.Key` objects, so options are validated and documented
+(`avaflow1d.keys.Key` objects, so options are validated and documented
 like scene keys) and the methods of `Backend`.  The time loop lives in
 `avaflow1d.driver`; a backend only knows how to take one step.
 """
@@ -14,16 +14,20 @@ from typing import ClassVar
 import numpy as np
 
 from ..errors import OptionError
+from ..keys import Setting, suggest
 from ..physics import Physics
 from ..release import initial_profile
-from ..scene.schema import Setting, suggest
+from ..variables import RUN
 
-__all__ = ["Backend", "Problem", "Observation"]
+__all__ = ["Backend", "Problem", "Observation", "DRY"]
+
+#: Dry threshold relative to the largest initial thickness (`Backend.h_dry`).
+DRY = 1e-12
 
 
 @dataclass(frozen=True)
 class Problem:
-    """A scene reduced to bare numbers for the numerics.
+    """A scene reduced to what the numerics need.
 
     Attributes
     ----------
@@ -31,8 +35,9 @@ class Problem:
         The validated scene (for provenance and scene-level values).
     physics : Physics
     initial : InitialProfile
-    x_min, x_max : float
-    cells : int
+    domain : Domain
+        The scene's grid (`avaflow1d.scene.model.Domain`); `x_min`, `x_max`,
+        `cells`, `dx`, `edges` and `centres` read it.
     cfl : float
     left, right : str
         Boundary kinds.
@@ -43,9 +48,7 @@ class Problem:
     scene: object
     physics: Physics
     initial: object
-    x_min: float
-    x_max: float
-    cells: int
+    domain: object
     cfl: float
     left: str
     right: str
@@ -53,34 +56,26 @@ class Problem:
 
     @classmethod
     def from_scene(cls, scene):
-        d = scene.domain
         initial = initial_profile(scene.release)
-        h0, _ = initial.cell_averages(d.edges)
+        h0, _ = initial.cell_averages(scene.domain.edges)
         h_scale = float(np.max(h0)) if np.max(h0) > 0 else 1.0
         return cls(
             scene=scene,
             physics=Physics(scene),
             initial=initial,
-            x_min=d.x_min,
-            x_max=d.x_max,
-            cells=d.cells,
+            domain=scene.domain,
             cfl=scene.solver.cfl,
             left=scene.boundaries.left,
             right=scene.boundaries.right,
             h_scale=h_scale,
         )
 
-    @property
-    def dx(self):
-        return (self.x_max - self.x_min) / self.cells
-
-    @property
-    def edges(self):
-        return np.linspace(self.x_min, self.x_max, self.cells + 1)
-
-    @property
-    def centres(self):
-        return self.x_min + (np.arange(self.cells) + 0.5) * self.dx
+    x_min = property(lambda self: self.domain.x_min, doc="Upslope end of the grid.")
+    x_max = property(lambda self: self.domain.x_max, doc="Downslope end of the grid.")
+    cells = property(lambda self: self.domain.cells, doc="Number of grid cells.")
+    dx = property(lambda self: self.domain.dx, doc="Cell width.")
+    edges = property(lambda self: self.domain.edges, doc="Cell edges (cells + 1).")
+    centres = property(lambda self: self.domain.centres, doc="Cell centres.")
 
     def inflow_state(self, side):
         """The state an ``inflow`` end holds: the release's boundary cell.
@@ -112,10 +107,11 @@ class Observation:
     x_front, x_tail : float
         Margin positions (NaN when there is no material).
     scalars : dict
-        Further per-time values (name -> float), declared in the backend's
-        `OUTPUTS`.
+        Per-time numbers of the backend's `OUTPUTS` (name -> float; a missing
+        one is NaN).
     native : dict
-        Backend-native arrays (name -> (dims, array)) kept alongside.
+        Per-time arrays of the backend's `OUTPUTS` on its own dimensions (name ->
+        ndarray; the Lagrangian nodes and cells).
     """
 
     h: np.ndarray
@@ -142,19 +138,32 @@ class Backend:
     name: ClassVar[str] = ""
     description: ClassVar[str] = ""
     OPTIONS: ClassVar[tuple] = ()
-    #: Per-time scalar outputs beyond the common ones: name -> (long_name, kind).
-    OUTPUTS: ClassVar[dict] = {}
+    #: Names of the variables beyond the common ones that `observe` reports
+    #: (`Observation.scalars`, `Observation.native`), each declared in
+    #: `avaflow1d.variables.RUN`.
+    OUTPUTS: ClassVar[tuple] = ()
     #: False for a scheme known to break down where shocks form (it must then stop
     #: with a clear `SimulationFailed`, never return corrupt data).
     handles_shocks: ClassVar[bool] = True
+    #: Thickness at or below which a cell is dry: its velocity is 0 (set per problem).
+    h_dry: float
+    #: Thickness that defines the reported front and tail of a captured margin, or
+    #: None for a backend that locates its margins otherwise.
+    margin_threshold: float | None = None
 
     def __init__(self, problem: Problem, **options):
         self.problem = problem
         self.options = self.resolve_options(options)
+        self.h_dry = DRY * problem.h_scale
 
     @classmethod
     def option_names(cls):
         return [k.name for k in cls.OPTIONS]
+
+    @classmethod
+    def output_variables(cls):
+        """The declarations (`avaflow1d.variables.Variable`) of the backend's `OUTPUTS`."""
+        return tuple(RUN[name] for name in cls.OUTPUTS)
 
     @classmethod
     def resolve_options(cls, options):
@@ -230,19 +239,22 @@ class Backend:
         """True when every velocity of the state is exactly zero.
 
         The default looks at everything `observe` reports: the momentum of every
-        cell, every per-time scalar of kind ``"velocity"`` (NaN counts as not
-        reported) and every native array of kind ``"velocity"``.
+        cell and every output of kind ``"velocity"`` (a per-time number that is
+        NaN counts as not reported).
         """
         obs = self.observe(state)
         if np.any(obs.m != 0.0):
             return False
-        for name, (_, kind) in self.OUTPUTS.items():
-            value = obs.scalars.get(name, np.nan)
-            if kind == "velocity" and np.isfinite(value) and value != 0.0:
-                return False
-        for dims, values, spec in obs.native.values():
-            if spec.get("kind") == "velocity" and np.any(np.asarray(values) != 0.0):
-                return False
+        for var in self.output_variables():
+            if var.kind != "velocity":
+                continue
+            if var.name in obs.native:
+                if np.any(np.asarray(obs.native[var.name]) != 0.0):
+                    return False
+            else:
+                value = obs.scalars.get(var.name, np.nan)
+                if np.isfinite(value) and value != 0.0:
+                    return False
         return True
 
     @classmethod

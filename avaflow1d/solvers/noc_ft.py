@@ -31,7 +31,7 @@ import numpy as np
 
 from ..errors import SimulationFailed, StepRejected
 from ..exact.cap import SimilarityCap
-from ..scene.schema import Key
+from ..keys import Key
 from . import margins as _geometry
 from .base import Observation
 from .margins import centroid, classify, crossing, lemma_weight, margin_source_weights, wedge_fraction
@@ -113,10 +113,7 @@ class NocFt(Noc):
             "dry-bed Riemann solution until its rarefaction spans this many cells.",
             minimum=1.0, maximum=64.0),
     )
-    OUTPUTS = {
-        "u_front": ("velocity of the tracked front", "velocity"),
-        "u_tail": ("velocity of the tracked tail", "velocity"),
-    }
+    OUTPUTS = ("u_front", "u_tail")
 
     def __init__(self, problem, **options):
         super().__init__(problem, **options)

@@ -97,7 +97,7 @@ def _keep_positive(rc, i, hb, mb, h_dry):
             rc[f, 1, i] = 0.0
             rc[f, 2, i] = 0.0
         return
-    lo = K3._minimum(rc[0, 0, i], rc[0, 1, i], rc[0, 2, i])
+    lo = K3.quadratic_minimum(rc[0, 0, i], rc[0, 1, i], rc[0, 2, i])
     if lo < 0.0 or rc[0, 0, i] < 0.5 * hb:
         theta = 1.0 if lo >= 0.0 else hb / (hb - lo) * (1.0 - 1e-12)
         rc[0, 0, i] = hb + theta * (rc[0, 0, i] - hb)
