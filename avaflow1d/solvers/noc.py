@@ -129,10 +129,9 @@ class Noc(Backend):
         super().__init__(problem, **options)
         p = problem
         o = self.options
-        # noc-ft has no vacuum threshold options (.get).
-        self.h_min = o.get("h_min") if o.get("h_min") is not None else 1e-4 * p.h_scale
+        self.h_min = self._vacuum_threshold()
         self.margin_threshold = (
-            o.get("margin_threshold") if o.get("margin_threshold") is not None else 1e-3 * p.h_scale
+            o["margin_threshold"] if o["margin_threshold"] is not None else 1e-3 * p.h_scale
         )
         self.dx = p.dx
         self.physics = p.physics
@@ -142,6 +141,16 @@ class Noc(Backend):
         self._inflow = {"left": (h0[0], m0[0]), "right": (h0[-1], m0[-1])}
         self._mass_scale = float(np.sum(np.abs(h0))) * self.dx
         self._compile_options()
+
+    def _vacuum(self):
+        """How dry cells are treated: ``"cut-off"``, ``"thin-layer"`` (the option
+        ``vacuum``) or ``"tracked"`` (a subclass that tracks the margins)."""
+        return self.options["vacuum"]
+
+    def _vacuum_threshold(self):
+        """h_min: the option, or 1e-4 of the largest initial thickness."""
+        h_min = self.options["h_min"]
+        return h_min if h_min is not None else 1e-4 * self.problem.h_scale
 
     def _compile_options(self):
         """The options and coefficients in the form the kernels take (`kernels`)."""
@@ -158,9 +167,9 @@ class Noc(Backend):
         iopt[k.IOPT_U2] = c0.resist_u2 is not None
         iopt[k.IOPT_LEFT] = k.SIDE[self.problem.left]
         iopt[k.IOPT_RIGHT] = k.SIDE[self.problem.right]
-        # noc-ft has no vacuum option: its margins are tracked.
-        iopt[k.IOPT_CUTOFF] = o.get("vacuum", "tracked") == "cut-off"
-        iopt[k.IOPT_WET_DRY] = o.get("vacuum", "tracked") != "tracked"
+        vacuum = self._vacuum()
+        iopt[k.IOPT_CUTOFF] = vacuum == "cut-off"
+        iopt[k.IOPT_WET_DRY] = vacuum != "tracked"
         fopt = np.zeros(k.FOPT_SIZE)
         fopt[k.FOPT_DX], fopt[k.FOPT_H_DRY], fopt[k.FOPT_H_MIN] = self.dx, self.h_dry, self.h_min
         (fopt[k.FOPT_IN_LH], fopt[k.FOPT_IN_LM]), (fopt[k.FOPT_IN_RH], fopt[k.FOPT_IN_RM]) = (
@@ -230,7 +239,7 @@ class Noc(Backend):
     # -- protocol ----------------------------------------------------------------
     def initial_state(self):
         h, m = self.problem.initial.cell_averages(self.problem.edges)
-        if self.options["vacuum"] == "thin-layer":
+        if self._vacuum() == "thin-layer":
             h = np.maximum(h, self.h_min)
         else:
             h, m = self._cutoff(h.copy(), m.copy(), 0, len(h))

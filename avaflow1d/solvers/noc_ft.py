@@ -125,7 +125,6 @@ class NocFt(Noc):
 
             self._F3 = order3
         o = self.options
-        self.h_min = 1e-4 * problem.h_scale     # captured sides only (no margin left)
         fto = np.zeros(F.FTI_SIZE, np.int64)
         fto[F.FTI_NEAR] = F.NEAR[o["near_margin"]]
         fto[F.FTI_MOMENTUM] = o["margin_momentum"] == "conserved"
@@ -141,7 +140,6 @@ class NocFt(Noc):
         # Without any margin the scheme is `noc` with its cut-off vacuum.
         self._iopt_captured = self._iopt.copy()
         self._iopt_captured[self._k.IOPT_CUTOFF] = 1
-        self._fopt[self._k.FOPT_H_MIN] = self.h_min
         self._initial_margins, self._untracked = self._release_margins()
         #: A body may leave a wall at any step (`_separations`): look at every step.
         self._walls = "wall" in (problem.left, problem.right)
@@ -149,6 +147,13 @@ class NocFt(Noc):
         self._reported = False
 
     # -- margins of the release ----------------------------------------------------------
+    def _vacuum(self):
+        return "tracked"
+
+    def _vacuum_threshold(self):
+        # Used on captured sides only (no margin left there): noc's default.
+        return 1e-4 * self.problem.h_scale
+
     def _bodies(self):
         """(start, end) of each body of the release (x_min/x_max where it reaches them)."""
         p = self.problem
