@@ -39,7 +39,7 @@ def exact_dataset(ds):
     """
     import xarray as xr
 
-    from .exact import SimilarityCap, exact_solution
+    from .exact import SimilarityCap
 
     times = ds["time"].values
     solution, reason = described_solution(_scene(ds), float(np.max(times, initial=0.0)))

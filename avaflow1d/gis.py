@@ -37,7 +37,7 @@ import os
 import numpy as np
 
 from .errors import SceneError
-from .wkb import wkb_lines, wkb_linestring, wkb_point
+from .wkb import wkb_lines
 
 __all__ = [
     "INSTALL",

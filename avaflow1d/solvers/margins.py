@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 from numba import njit
 
 __all__ = ["ON_FACE", "lemma_weight", "classify", "crossing", "wedge_fraction",

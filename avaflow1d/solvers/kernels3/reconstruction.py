@@ -7,7 +7,7 @@ import numpy as np
 from numba import njit
 
 from .. import kernels as k
-from .setup import C, FOPT_EPS, FOPT_SWITCH, IOPT_LINEAR, _WALL
+from .setup import FOPT_EPS, FOPT_SWITCH, IOPT_LINEAR, _WALL
 
 
 @njit(cache=True, error_model="numpy")
