@@ -70,6 +70,24 @@ def _pivot(table, problem):
     return "\n".join(rows)
 
 
+def _equal_error(table, problem, fast, slow, recon, points=4):
+    """Wall time of `fast` over `slow` at equal error (log-log interpolation along each
+    ladder), at `points` errors spread over the range both reach: [(E, ratio)]."""
+    def ladder(solver):
+        rows = [(float(table.error.values[i]), float(table.wall_time.values[i]))
+                for i in range(table.sizes["run"])
+                if (str(table.problem.values[i]), str(table.solver.values[i]), str(table.reconstruction.values[i]),
+                    str(table.status.values[i])) == (problem, solver, recon, "success")]
+        rows.sort()
+        return np.log([e for e, _ in rows]), np.log([w for _, w in rows])
+
+    (ef, wf), (es, ws) = ladder(fast), ladder(slow)
+    if len(ef) < 2 or len(es) < 2 or max(ef[0], es[0]) >= min(ef[-1], es[-1]):
+        return []
+    errors = np.linspace(max(ef[0], es[0]), min(ef[-1], es[-1]), points)
+    return [(float(np.exp(e)), float(np.exp(np.interp(e, ef, wf) - np.interp(e, es, ws)))) for e in errors]
+
+
 def _met(value, ok):
     return f"{value} — {'met' if ok else '**not met**'}"
 
@@ -136,9 +154,20 @@ def main(argv=None):
         _pivot(table, "shock"),
         "",
         "How to read it: at a given error, a point further left is cheaper.  On the cap",
-        "noc-ft with central slopes (or central3, weno3) reaches errors the captured",
-        "schemes do not reach at any resolution of the ladder (their captured margins",
-        "are first order), at a higher cost per step.  The shock has no vacuum margins:",
+        "noc-ft with central slopes (or central3) reaches errors the captured schemes",
+        "do not reach at any resolution of the ladder (their captured margins are first",
+        "order), at a higher cost per step.  noc-ft's wall time over noc's at equal",
+        "error on the cap (log-log interpolation along each ladder, over the errors both",
+        "reach; the target is at most 1/3):",
+        "",
+        "| reconstruction | E: noc-ft time / noc time |",
+        "|---|---|",
+        *[f"| {recon} | " + ", ".join(f"{e:.1e}: {r:.2f}" for e, r in wp) + " |"
+          for recon in ("central", "mc", "central3") if (wp := _equal_error(table, "cap", "noc-ft", "noc", recon))],
+        "",
+        "The fine end meets it and the coarse end does not: there both runs take a few",
+        "milliseconds, and noc-ft's set-up of the margins and its few microseconds per",
+        "step are a large part of that.  The shock has no vacuum margins:",
         "noc-ft runs it as plain noc, and all reconstructions are within a factor of",
         "two of each other.  At each N every backend updates N cells: the Lagrangian",
         "backend N material cells over the release (the same N-cell grid for the",
@@ -147,10 +176,7 @@ def main(argv=None):
         "leapfrog, O(dt^2) (docs/lagrangian.md).  Its compression viscosity puts the",
         "shock near the exact one, but not on it (the velocity form does not conserve",
         "momentum; docs/lagrangian.md), so its shock error stops falling.  A status",
-        "other than success marks a run",
-        "that stopped: central3 with noc on the cap (the unlimited quadratic at the dry",
-        "margins runs away and the step collapses at t = 0.05), and some limited slopes",
-        "with noc-ft on the coarsest cap grid (the front overshoots the domain's end).",
+        "other than success in a cell marks a run that stopped.",
         "",
         "## Speed against the practical limit",
         "",
@@ -183,7 +209,7 @@ def main(argv=None):
         "| cost against N at fixed CFL: slope 2.0 +- 0.15 | "
         + _met(f"shock: {slope:.2f} over N = {sizes[0]}..{sizes[-1]} (steps {step_slope:.2f})",
                abs(slope - 2.0) <= 0.15)
-        + f"; cap: {c_slope:.2f} over N = {c_sizes[0]}..{c_sizes[-1]} (steps {c_step_slope:.2f}, see below) |",
+        + f"; cap: {c_slope:.2f} over N = {c_sizes[0]}..{c_sizes[-1]} (steps {c_step_slope:.2f}) |",
         "| memory as N; peak RSS at 10^6 cells reported | "
         + ", ".join(f"{n:,} cells: {r:.0f} MiB" for n, r in rss) + " |",
         "",
@@ -246,14 +272,11 @@ def main(argv=None):
         *[f"| {p} | {n} | {k} | {t:.3f} |" for p, (ns, ts, ks, _, _) in scaling.items()
           for n, t, k in zip(ns, ts, ks)],
         "",
-        "The cost per cell and step is flat over these N (the kernel's own figures",
-        "above), and on the shock the steps grow as N, so the cost grows as N^2.  On",
-        "the cap with cut-off vacuum the steps grow faster than N: thin cells just",
-        "above h_min ahead of the front and in the tail carry velocities above the",
-        "avalanche's (at 4000 cells, |u| = 11.4 in a cell of h = 4e-4 at t = 4, against",
-        "3.7 in the bulk), and they set the CFL step.  That is a property of the",
-        "captured dry front (the velocity bound of `docs/numerics.md` limits it, does",
-        "not remove it), not of the cost per step; noc-ft has no such cells.",
+        "The steps grow as N on both problems (no thin cell at the captured dry front",
+        "moves faster than the flow: the velocity bound of `docs/numerics.md`), so the",
+        "cost grows as N^2 once the cost per step is that of the cells; on the cap's",
+        "smaller grids the fixed cost per step is still a visible part of it, hence a",
+        "slope below 2 there.",
         "",
         "### The kernel",
         "",
@@ -262,7 +285,7 @@ def main(argv=None):
         "environment compiles what it uses, each function once, and says so).  `noc`",
         "calls it once per step (both substeps and the CFL check between them);",
         "`noc-ft` calls its pieces, with the margin update between them, in a compiled",
-        "step of its own (`avaflow1d/solvers/ft_kernels.py`).  The C reference",
+        "step of its own (`avaflow1d/solvers/ft_kernels/`).  The C reference",
         "(`benchmarks/c_reference/nt_step.c`, built with `cc -O3 -march=native` at",
         "benchmark time, and checked against `noc` to 1e-12 by",
         "`tests/test_bench.py`) computes the interior step only: minmod, Jacobian",
@@ -276,10 +299,12 @@ def main(argv=None):
         "### What limits noc-ft",
         "",
         "The margin update of front tracking (velocity fits, wedges, cases I-IV of the",
-        "crossing faces, the tidy-up; `avaflow1d/solvers/noc_ft.py`) is Python working",
-        "on a handful of cells per margin, so it costs a fixed time per step that does",
-        "not depend on N; it is that time which the table above reports.  Meeting",
-        "20 us would need the margin update compiled as well.",
+        "crossing faces, the rest rules, the tidy-up) is compiled into noc-ft's step",
+        "(`avaflow1d/solvers/ft_kernels/`, docs/front_tracking.md); what Python does per",
+        "step is the driver's bookkeeping and a check whether a margin nears a boundary,",
+        "a wall or another body.  The margins work on a handful of cells each, so",
+        "noc-ft's cost over noc's is a fixed time per step (the table above) and a",
+        "fixed set-up per run, which dominate only on the coarsest grids.",
         "",
         "## Raw output of the speed suite",
         "",

@@ -97,10 +97,13 @@ def main(quick=False):
     print("noc-ft on the Table I cap: domain [0, 320/9], CFL 0.3, central slopes inside")
     for n in CELLS:
         sc, ds, wall = runs[n]
-        b = ds.mass - ds.mass[0]
+        # What left through the domain's ends counts: at 100 cells the front leaves before t = 8.
+        b = ds.mass - ds.mass[0] - ds.mass_inflow_left - ds.mass_inflow_right
         f, tl = margins(sc, ds)
-        print(f"  {n} cells: {ds.attrs['run_status']}, {wall:.2f} s, max |mass change|/mass "
-              f"{float(np.abs(b).max() / ds.mass[0]):.1e}, min h {float(ds.h.min()):.1e}, "
+        print(f"  {n} cells: {ds.attrs['run_status']}, {wall:.2f} s, max |mass budget residual|/mass "
+              f"{float(np.abs(b).max() / ds.mass[0]):.1e} (left the domain: "
+              f"{float(-(ds.mass_inflow_left + ds.mass_inflow_right)[-1] / ds.mass[0]) + 0.0:.1e}), "
+              f"min h {float(ds.h.min()):.1e}, "
               f"margins at t = 8: front {f:+.3f} dx, tail {tl:+.3f} dx")
     table(avg, "E (84) against exact cell averages")
     table(cen, "E against exact centre values h(x_j)")
