@@ -17,55 +17,27 @@ import pathlib
 import sys
 
 import numpy as np
-from scipy.optimize import brentq
 
 import avaflow1d
-from avaflow1d.exact import exact_solution
-from avaflow1d.scene import load_scene, load_scene_dict
+from avaflow1d.exact import RitterDamBreak, exact_solution, stoker_state
+from avaflow1d.scene import load_scene
 
 G, H0, T = 9.81, 10.0, 20.0
-C0 = math.sqrt(G * H0)
-CAP = pathlib.Path(__file__).resolve().parents[1] / "configs" / "parabolic_cap.toml"
+CONFIGS = pathlib.Path(__file__).resolve().parents[1] / "configs"
+CAP, DAM_BREAK = CONFIGS / "parabolic_cap.toml", CONFIGS / "dam_break.toml"
+RITTER = RitterDamBreak(H0, G)
 RECONSTRUCTIONS = ("minmod", "mc", "vanleer", "superbee", "central", "weno2", "weno3", "central3")
 
 
 def dam_break(cells, reconstruction, right_h=0.0):
-    doc = {
-        "scene": {"title": "dam break", "units": "physical"},
-        "domain": {"x_min": "-500 m", "x_max": "1500 m", "cells": cells},
-        "topography": {"kind": "plane", "inclination": "0 deg"},
-        "material": {"basal_friction": "0 deg", "internal_friction": "0 deg"},
-        "release": {"kind": "riemann", "position": "0 m", "left_h": f"{H0} m", "left_u": "0 m/s",
-                    "right_h": f"{right_h} m", "right_u": "0 m/s"},
-        "boundaries": {"left": "wall", "right": "wall"},
-        "solver": {"name": "noc", "cfl": 0.4, "reconstruction": reconstruction},
-        "output": {"times": ["0 s", f"{T} s"]},
-    }
-    scene = load_scene_dict(doc)
+    """configs/dam_break.toml with noc onto right_h, output at t = 0 and 20 s."""
+    scene = load_scene(DAM_BREAK, [f"domain.cells={cells}", "solver.name=noc", f"solver.reconstruction={reconstruction}",
+                                   f"release.right_h={right_h} m", f'output.times=["0 s", "{T} s"]'])
     return scene, avaflow1d.run(scene)
 
 
-def ritter_averages(edges, t, points=64):
-    y, w = np.polynomial.legendre.leggauss(points)
-    a, b = edges[:-1, None], edges[1:, None]
-    xi = (0.5 * (a + b) + 0.5 * (b - a) * y[None, :]) / t
-    h = np.where(xi < -C0, H0, np.where(xi > 2 * C0, 0.0, (2 * C0 - xi) ** 2 / (9 * G)))
-    return (h * w).sum(axis=1) / 2.0
-
-
-def stoker_state(h_right=1.0):
-    def jump(hm):
-        um = 2.0 * (C0 - math.sqrt(G * hm))
-        s = hm * um / (hm - h_right)
-        return hm * um * um + 0.5 * G * (hm * hm - h_right * h_right) - s * hm * um
-
-    hm = brentq(jump, h_right * (1 + 1e-12), H0 * (1 - 1e-12), xtol=1e-14)
-    um = 2.0 * (C0 - math.sqrt(G * hm))
-    return hm, um, hm * um / (hm - h_right)
-
-
 def ritter():
-    contour = 2 * C0 * T - 3 * math.sqrt(G * 1e-3) * T
+    contour = RITTER.contour(1e-3, T)
     print(f"Ritter at t = {T:g} s: exact 1e-3 m contour {contour:.2f} m from the dam")
     print(" reconstruction | cells | lag of the last cell with h > 1e-3 m [m] (dx) | u/u_exact - 1 | L1(h)")
     for r in ("minmod", "mc"):
@@ -74,14 +46,14 @@ def ritter():
             x = scene.domain.centres
             h, u = ds.h.sel(time=T).values, ds.u.sel(time=T).values
             j = int(np.flatnonzero(h > 1e-3)[-1])
-            hbar = ritter_averages(scene.domain.edges, T)
-            ue = (2 / 3) * (C0 + x[j] / T)
+            hbar, _ = RITTER.cell_averages(scene.domain.edges, T)
+            ue = float(RITTER.u(x[j], T))
             print(f" {r:14s} | {n:5d} | {contour - x[j]:7.2f} ({(contour - x[j]) / scene.domain.dx:5.1f}) "
                   f"| {u[j] / ue - 1:+.3f} | {np.abs(h - hbar).sum() / hbar.sum():.2e}")
 
 
 def stoker():
-    hm, um, s = stoker_state()
+    hm, um, s = stoker_state(H0, 1.0, G)
     print(f"\nStoker at t = {T:g} s: h_m = {hm:.4f} m, u_m = {um:.4f} m/s, shock speed {s:.4f} m/s")
     print(" reconstruction | cells | shock - exact [dx] | max |h/h_m - 1| | max |u/u_m - 1|")
     for r in ("minmod", "mc"):

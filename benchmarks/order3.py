@@ -28,8 +28,8 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
 import avaflow1d  # noqa: E402
-from avaflow1d.exact import exact_solution  # noqa: E402
-from avaflow1d.scene import load_scene, load_scene_dict  # noqa: E402
+from avaflow1d.exact import RitterDamBreak, exact_solution  # noqa: E402
+from avaflow1d.scene import load_scene  # noqa: E402
 from avaflow1d.solvers import kernels3  # noqa: E402
 from avaflow1d.solvers.base import Problem  # noqa: E402
 from avaflow1d.solvers.exact_margins import ExactMarginHarness  # noqa: E402
@@ -123,22 +123,15 @@ def work_precision(problem, ladder):
 
 
 def ritter(cells, cfl, order, reconstruction):
-    g, h0, t_end = 9.81, 10.0, 20.0
-    doc = {"scene": {"title": "Ritter", "units": "physical"},
-           "domain": {"x_min": "-500 m", "x_max": "1500 m", "cells": cells},
-           "topography": {"kind": "plane", "inclination": "0 deg"},
-           "material": {"basal_friction": "0 deg", "internal_friction": "0 deg"},
-           "release": {"kind": "riemann", "position": "0 m", "left_h": "10 m", "left_u": "0 m/s",
-                       "right_h": "0 m", "right_u": "0 m/s"},
-           "boundaries": {"left": "wall", "right": "wall"},
-           "solver": {"name": "noc", "cfl": cfl, "order": order, "reconstruction": reconstruction},
-           "output": {"times": ["0 s", "20 s"]}}
-    ds = avaflow1d.run(load_scene_dict(doc))
+    """configs/dam_break.toml with noc: how far the last cell with h > 1e-3 m lies behind
+    the exact 1e-3 m contour at t = 20 s."""
+    sc = load_scene(os.path.join(CONFIGS, "dam_break.toml"), [f"domain.cells={cells}", "solver.name=noc", f"solver.cfl={cfl}",
+                                                 f"solver.order={order}", f"solver.reconstruction={reconstruction}",
+                                                 'output.times=["0 s", "20 s"]'])
+    ds = avaflow1d.run(sc)
     h = ds.h.isel(time=-1).values
     j = np.flatnonzero(h > 1e-3)[-1]
-    c0 = math.sqrt(g * h0)
-    contour = 2 * c0 * t_end - 3 * math.sqrt(g * 1e-3) * t_end
-    return contour - float(ds.x.values[j])
+    return RitterDamBreak(10.0, 9.81).contour(1e-3, 20.0) - float(ds.x.values[j])
 
 
 def main(argv=None):

@@ -9,6 +9,7 @@ from __future__ import annotations
 import copy
 import math
 import pathlib
+import tomllib
 
 import numpy as np
 
@@ -63,6 +64,9 @@ SHOCK = {
     "output": {"times": [0.0, 3.0, 6.0]},
 }
 
+
+#: Ritter's dam break (configs/dam_break.toml) as a document.
+DAM_BREAK = tomllib.loads((CONFIGS / "dam_break.toml").read_text(encoding="utf-8"))
 
 #: A physical cap on a plane (units on every value).
 PHYSICAL = {

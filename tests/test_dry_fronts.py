@@ -9,11 +9,11 @@ import math
 
 import numpy as np
 import pytest
-from scipy.optimize import brentq
 
 import avaflow1d
-from avaflow1d.exact import exact_solution
-from avaflow1d.scene import load_scene, load_scene_dict
+from avaflow1d.exact import RitterDamBreak, exact_solution
+from avaflow1d.exact import stoker_state as exact_stoker_state
+from avaflow1d.scene import load_scene
 from scenes import CONFIGS
 
 G = 9.81
@@ -24,35 +24,15 @@ RECONSTRUCTIONS = ("minmod", "mc", "vanleer", "superbee", "central", "weno2", "w
 
 
 def dam_break(cells, reconstruction, right_h=0.0):
-    """Flat, frictionless, K = 1, h0 = 10 m at rest for x < 0 onto right_h, on [-500, 1500] m."""
-    doc = {
-        "scene": {"title": "dam break", "units": "physical"},
-        "domain": {"x_min": "-500 m", "x_max": "1500 m", "cells": cells},
-        "topography": {"kind": "plane", "inclination": "0 deg"},
-        "material": {"basal_friction": "0 deg", "internal_friction": "0 deg"},
-        "release": {"kind": "riemann", "position": "0 m", "left_h": f"{H0} m", "left_u": "0 m/s",
-                    "right_h": f"{right_h} m", "right_u": "0 m/s"},
-        "boundaries": {"left": "wall", "right": "wall"},
-        "solver": {"name": "noc", "cfl": 0.4, "reconstruction": reconstruction},
-        "output": {"times": ["0 s", f"{T} s"]},
-    }
-    scene = load_scene_dict(doc)
+    """configs/dam_break.toml with noc: flat, frictionless, K = 1, h0 = 10 m at rest for
+    x < 0 onto right_h, on [-500, 1500] m, walls, output at t = 0 and 20 s."""
+    scene = load_scene(CONFIGS / "dam_break.toml", [f"domain.cells={cells}", "solver.name=noc",
+                                                    f"solver.reconstruction={reconstruction}",
+                                                    f"release.right_h={right_h} m", f'output.times=["0 s", "{T} s"]'])
     return scene, avaflow1d.run(scene)
 
 
-def ritter_h(x, t):
-    """Ritter's solution: h = (2 c0 - x/t)^2 / (9 g) on the fan, h0 behind, 0 ahead."""
-    xi = np.asarray(x) / t
-    fan = (2.0 * C0 - xi) ** 2 / (9.0 * G)
-    return np.where(xi < -C0, H0, np.where(xi > 2.0 * C0, 0.0, fan))
-
-
-def ritter_averages(edges, t, points=64):
-    """Exact cell averages of Ritter's h (Gauss-Legendre in each cell)."""
-    y, w = np.polynomial.legendre.leggauss(points)
-    a, b = edges[:-1, None], edges[1:, None]
-    x = 0.5 * (a + b) + 0.5 * (b - a) * y[None, :]
-    return (ritter_h(x, t) * w).sum(axis=1) / 2.0
+RITTER = RitterDamBreak(H0, G)
 
 
 def assert_budget(ds):
@@ -62,7 +42,7 @@ def assert_budget(ds):
 
 
 #: The exact 1e-3 m contour at t = 20 s: 2 c0 t - 3 sqrt(g 1e-3) t from the dam.
-CONTOUR = 2.0 * C0 * T - 3.0 * math.sqrt(G * 1e-3) * T
+CONTOUR = RITTER.contour(1e-3, T)
 
 #: Ritter at t = 20 s, before: distance [m] of the centre of the last cell with
 #: h > 1e-3 m behind CONTOUR, and the relative L1 error of h against exact cell
@@ -91,34 +71,13 @@ def test_ritter_front_moves_with_its_material(reconstruction, cells):
     assert abs(u[j] / exact_u - 1.0) <= 0.1, (u[j], exact_u)
     # Nothing anywhere outruns the fan's tip (2 c0), beyond the same 10 %.
     assert float(np.abs(u).max()) <= 1.1 * 2.0 * C0
-    hbar = ritter_averages(scene.domain.edges, T)
+    hbar, _ = RITTER.cell_averages(scene.domain.edges, T)
     l1 = np.abs(h - hbar).sum() / hbar.sum()
     assert l1 <= l1_limit, l1
 
 
-def stoker_state(h0=H0, h_right=1.0, g=G):
-    """Middle state (h_m, u_m) and shock speed of the wet dam break (h0 | h_right at rest).
-
-    u_m = 2 (c0 - sqrt(g h_m)) across the rarefaction and the jump conditions of mass
-    and momentum across the shock into (h_right, 0).
-    """
-    c0 = math.sqrt(g * h0)
-
-    def momentum_jump(hm):
-        um = 2.0 * (c0 - math.sqrt(g * hm))
-        s = hm * um / (hm - h_right)
-        return hm * um * um + 0.5 * g * (hm * hm - h_right * h_right) - s * hm * um
-
-    hm = brentq(momentum_jump, h_right * (1.0 + 1e-12), h0 * (1.0 - 1e-12), xtol=1e-14)
-    um = 2.0 * (c0 - math.sqrt(g * hm))
-    return hm, um, hm * um / (hm - h_right)
-
-
-def test_stoker_exact_state():
-    hm, um, s = stoker_state()
-    assert hm == pytest.approx(3.9617, abs=5e-5)
-    assert um == pytest.approx(7.3408, abs=5e-5)
-    assert s == pytest.approx(9.8193, abs=5e-5)
+def stoker_state(h_right=1.0):
+    return exact_stoker_state(H0, h_right, G)
 
 
 @pytest.mark.parametrize("reconstruction", ["minmod", "mc"])
@@ -236,19 +195,10 @@ def test_reservoir_at_a_free_end_stays(reconstruction):
     rounding noise (m ~ 1e-60) reached the end: with central slopes 4.7 % of the
     mass had left through x = -500 m by t = 20 s, and h at the end was 7.7 m.
     """
-    doc = {
-        "scene": {"title": "dam break", "units": "physical"},
-        "domain": {"x_min": "-500 m", "x_max": "1500 m", "cells": 400},
-        "topography": {"kind": "plane", "inclination": "0 deg"},
-        "material": {"basal_friction": "0 deg", "internal_friction": "0 deg",
-                     "earth_pressure": "isotropic"},
-        "release": {"kind": "riemann", "position": "0 m", "left_h": f"{H0} m", "left_u": "0 m/s",
-                    "right_h": "0 m", "right_u": "0 m/s"},
-        "boundaries": {"left": "free", "right": "free"},
-        "solver": {"name": "noc", "cfl": 0.4, "reconstruction": reconstruction},
-        "output": {"times": ["0 s", "10 s", f"{T} s"]},
-    }
-    ds = avaflow1d.run(load_scene_dict(doc))
+    scene = load_scene(CONFIGS / "dam_break.toml", [
+        "solver.name=noc", f"solver.reconstruction={reconstruction}", "material.earth_pressure=isotropic",
+        "boundaries.left=free", "boundaries.right=free", f'output.times=["0 s", "10 s", "{T} s"]'])
+    ds = avaflow1d.run(scene)
     assert_budget(ds)
     assert abs(float(ds.mass_inflow_left[-1])) <= 1e-12 * float(ds.mass[0])   # rounding only
     # The fan's back edge is at -c0 t = -198 m: the reservoir's end is untouched (but

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy.integrate import quad, solve_ivp
 
-from avaflow1d.exact import SimilarityCap, TravellingShock, exact_solution
+from avaflow1d.exact import RitterDamBreak, SimilarityCap, TravellingShock, exact_solution, stoker_state
 from avaflow1d.physics import earth_pressure_coefficients
 from avaflow1d.scene import load_scene
 from scenes import CONFIGS
@@ -81,3 +81,29 @@ def test_exact_solution_of_the_shipped_scenes():
     shock = exact_solution(load_scene(CONFIGS / "shock.toml"))
     assert isinstance(shock, TravellingShock)
     assert shock.speed == pytest.approx(-0.50741585, abs=1e-7)
+
+
+@pytest.mark.parametrize("side", [1, -1])
+def test_ritter_cell_averages_integrate_the_profile(side):
+    """The closed-form averages of h and m equal adaptive quadrature of h(x, t) and m(x, t),
+    and the mass behind the dam is kept."""
+    dam = RitterDamBreak(10.0, 9.81, x0=100.0, side=side)
+    t = 20.0
+    edges = np.linspace(-600.0, 800.0, 57)
+    h, m = dam.cell_averages(edges, t)
+    for j in range(len(edges) - 1):
+        a, b = edges[j], edges[j + 1]
+        kinks = [x for x in (dam.x0 - side * dam.c0 * t, dam.front(t)) if a < x < b]
+        assert h[j] == pytest.approx(quad(lambda x: float(dam.h(x, t)), a, b, points=kinks)[0] / (b - a),
+                                     rel=1e-10, abs=1e-12)
+        assert m[j] == pytest.approx(quad(lambda x: float(dam.m(x, t)), a, b, points=kinks)[0] / (b - a),
+                                     rel=1e-10, abs=1e-12)
+    behind = (dam.x0 - edges[0]) if side == 1 else (edges[-1] - dam.x0)
+    assert np.sum(h * np.diff(edges)) == pytest.approx(10.0 * behind, rel=1e-13)
+    assert np.sign(m[np.abs(m) > 0]).tolist() == [side] * int(np.count_nonzero(m))
+    assert dam.front(t) == pytest.approx(100.0 + side * 2.0 * math.sqrt(98.1) * t)
+
+
+def test_stoker_check_values():
+    hm, um, s = stoker_state(10.0, 1.0, 9.81)
+    assert (hm, um, s) == pytest.approx((3.9617, 7.3408, 9.8193), abs=5e-5)

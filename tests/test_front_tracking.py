@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 import avaflow1d
-from avaflow1d.exact import exact_solution
+from avaflow1d.exact import RitterDamBreak, exact_solution
 from avaflow1d.scene import load_scene_dict
 from scenes import CAP, scene_doc
 
@@ -23,22 +23,9 @@ H0 = 10.0
 C0 = math.sqrt(G * H0)
 
 
-def ritter_primitive(x, t, x0, h0=H0, beta=G):
-    """Integral of Ritter's h from far behind the dam to x (the dam at x0, dry beyond)."""
-    c0 = math.sqrt(beta * h0)
-    x = np.asarray(x, float)
-    a, b = x0 - c0 * t, x0 + 2 * c0 * t
-    fan = lambda y: -(2 * c0 * t - (y - x0)) ** 3 / (27 * beta * t * t)
-    inside = np.clip(x, a, b)
-    return h0 * np.minimum(x, a) + np.where(x > a, fan(inside) - fan(a), 0.0)
-
-
-def ritter_averages(edges, t, x0, sigma=1):
-    """Exact cell averages of a dam at x0 with material on the side -sigma."""
-    e = np.asarray(edges, float)
-    if sigma > 0:
-        return np.diff(ritter_primitive(e, t, x0)) / np.diff(e)
-    return np.diff(ritter_primitive(-e[::-1], t, -x0))[::-1] / np.diff(e)
+def ritter_averages(edges, t, x0, side=1):
+    """Exact cell averages of h for a dam at x0 (material on x < x0 for side 1, x > x0 for -1)."""
+    return RitterDamBreak(H0, G, x0, side).cell_averages(edges, t)[0]
 
 
 def dam_scene(release, x_min, x_max, cells, solver, times, reconstruction="minmod", **extra):
@@ -106,7 +93,7 @@ def test_block_margins_leave_at_once_and_stay_exact(cells):
         assert abs(float(ft.x_tail.sel(time=t)) + x) <= 0.5 * dx
         # Until the inner heads meet (t = 20.2 s) the profile is two Ritter solutions.
         exact = np.minimum(ritter_averages(sc.domain.edges, t, 200.0),
-                           ritter_averages(sc.domain.edges, t, -200.0, sigma=-1))
+                           ritter_averages(sc.domain.edges, t, -200.0, side=-1))
         assert l1(ft, t, exact) <= l1(noc, t, exact)
 
 

@@ -13,7 +13,7 @@ from avaflow1d.scene import load_scene, load_scene_dict
 from avaflow1d.solvers import Problem
 from avaflow1d.solvers.lagrangian import (Ends, Lagrangian, LagrangianState, kick, margin_slope,
                                           node_gradients, reconstruct, remap, remap_hermite)
-from scenes import CAP, CONFIGS, scene_doc
+from scenes import CAP, CONFIGS, DAM_BREAK, scene_doc
 
 TABLE_TIMES = [1.0, 2.0, 4.0, 6.0, 8.0]
 #: The paper's Table I, Lagrangian columns (scale 1e-4; docs/lagrangian.md).
@@ -413,18 +413,10 @@ C0 = math.sqrt(G * H0)
 
 
 def ritter(cells, left="wall", t=20.0, **solver):
-    """Flat, frictionless, K = 1: h0 = 10 m at rest on x < 0, dry beyond; [-500, 1500] m."""
-    doc = {
-        "scene": {"title": "Ritter", "units": "physical", "gravity": f"{G} m/s^2"},
-        "domain": {"x_min": "-500 m", "x_max": "1500 m", "cells": 400},
-        "topography": {"kind": "plane", "inclination": "0 deg"},
-        "material": {"basal_friction": "0 deg", "internal_friction": "0 deg"},
-        "release": {"kind": "riemann", "position": "0 m", "left_h": f"{H0} m", "left_u": "0 m/s",
-                    "right_h": "0 m", "right_u": "0 m/s"},
-        "boundaries": {"left": left, "right": "free"},
-        "solver": {"name": "lagrangian", "cells": cells, **solver},
-        "output": {"times": ["0 s", f"{t} s"]},
-    }
+    """configs/dam_break.toml (flat, frictionless, K = 1: h0 = 10 m at rest on x < 0, dry
+    beyond; [-500, 1500] m) with the Lagrangian backend and a free downslope end."""
+    doc = scene_doc(DAM_BREAK, boundaries__left=left, boundaries__right="free", output__times=["0 s", f"{t} s"])
+    doc["solver"] = {"name": "lagrangian", "cells": cells, **solver}
     return avaflow1d.run(load_scene_dict(doc))
 
 

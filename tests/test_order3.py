@@ -12,6 +12,7 @@ import pytest
 
 import avaflow1d
 from avaflow1d.errors import OptionError
+from avaflow1d.exact import RitterDamBreak
 from avaflow1d.scene import load_scene, load_scene_dict
 from avaflow1d.solvers import kernels3
 from avaflow1d.solvers.exact_margins import ExactMarginHarness
@@ -262,24 +263,20 @@ def test_order_is_validated():
 
 # -- captured dry front --------------------------------------------------------------------
 
-G, H0, T_RITTER = 9.81, 10.0, 20.0
+T_RITTER = 20.0
+RITTER = RitterDamBreak(10.0, 9.81)
 
 
 def ritter(cells, cfl=0.4, reconstruction="weno3"):
-    return {"scene": {"title": "Ritter", "units": "physical"},
-            "domain": {"x_min": "-500 m", "x_max": "1500 m", "cells": cells},
-            "topography": {"kind": "plane", "inclination": "0 deg"},
-            "material": {"basal_friction": "0 deg", "internal_friction": "0 deg"},
-            "release": {"kind": "riemann", "position": "0 m", "left_h": "10 m", "left_u": "0 m/s",
-                        "right_h": "0 m", "right_u": "0 m/s"},
-            "boundaries": {"left": "wall", "right": "wall"},
-            "solver": {"name": "noc", "cfl": cfl, "order": 3, "reconstruction": reconstruction},
-            "output": {"times": ["0 s", "20 s"]}}
+    """configs/dam_break.toml with noc at order 3, output at t = 0 and 20 s."""
+    return load_scene(CONFIGS / "dam_break.toml", [f"domain.cells={cells}", "solver.name=noc", f"solver.cfl={cfl}",
+                                                   "solver.order=3", f"solver.reconstruction={reconstruction}",
+                                                   'output.times=["0 s", "20 s"]'])
 
 
 @pytest.fixture(scope="module")
 def ritter_6400():
-    return avaflow1d.run(load_scene_dict(ritter(6400)))
+    return avaflow1d.run(ritter(6400))
 
 
 def _last_wet(ds, level=1e-3):
@@ -294,19 +291,16 @@ def test_ritter_dry_front_is_sound(ritter_6400):
     assert float(ds.h.min()) >= 0.0
     np.testing.assert_allclose(ds.mass.values, ds.mass.values[0], rtol=1e-13)
     j, x = _last_wet(ds)
-    c0 = math.sqrt(G * H0)
-    exact_u = 2.0 / 3.0 * (c0 + x / T_RITTER)
+    exact_u = float(RITTER.u(x, T_RITTER))
     assert float(ds.u.isel(time=-1).values[j]) == pytest.approx(exact_u, rel=0.10)   # no thin cell outruns the flow
 
 
 def _lag(ds):
-    c0 = math.sqrt(G * H0)
-    contour = 2.0 * c0 * T_RITTER - 3.0 * math.sqrt(G * 1e-3) * T_RITTER
-    return contour - _last_wet(ds)[1]
+    return RITTER.contour(1e-3, T_RITTER) - _last_wet(ds)[1]
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="measured 6.33 m behind at CFL 0.4 (MC today: 5.71 m), 4.15 m at "
+@pytest.mark.xfail(strict=True, reason="measured 6.33 m behind at CFL 0.4 (MC at order 2: 5.08 m), 4.15 m at "
                    "CFL 0.49 (MC: 3.21 m); docs/third_order.md")
 def test_ritter_dry_front_within_2_5_m(ritter_6400):
     assert _lag(ritter_6400) <= 2.5
@@ -315,7 +309,7 @@ def test_ritter_dry_front_within_2_5_m(ritter_6400):
 @pytest.mark.slow
 def test_ritter_linear_weights_near_the_stability_limit_within_2_5_m():
     """central3 (no shock here) at CFL 0.49: 1.96 m (PyClaw's fifth-order SharpClaw: 3.05 m)."""
-    ds = avaflow1d.run(load_scene_dict(ritter(6400, cfl=0.49, reconstruction="central3")))
+    ds = avaflow1d.run(ritter(6400, cfl=0.49, reconstruction="central3"))
     assert float(ds.h.min()) >= 0.0
     np.testing.assert_allclose(ds.mass.values, ds.mass.values[0], rtol=1e-13)
     assert _lag(ds) <= 2.5

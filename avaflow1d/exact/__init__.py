@@ -1,8 +1,9 @@
-"""Exact solutions: the travelling shock and the parabolic similarity cap."""
+"""Exact solutions: the travelling shock, the parabolic similarity cap and the dam breaks."""
 
 from .cap import SimilarityCap
+from .dambreak import RitterDamBreak, stoker_state
 
-__all__ = ["SimilarityCap", "TravellingShock", "exact_solution"]
+__all__ = ["SimilarityCap", "TravellingShock", "RitterDamBreak", "stoker_state", "exact_solution"]
 
 
 def __getattr__(name):
