@@ -42,3 +42,21 @@ def write_scene(tmp_path):
         return path
 
     return write
+
+
+@pytest.fixture
+def fail_noc_after(monkeypatch):
+    """``fail_noc_after(t)``: every noc run breaks (a negative depth) at its first check after t."""
+    from avaflow1d.solvers.noc import Noc
+
+    def arm(t_fail):
+        original = Noc.check
+
+        def failing(self, state, t):
+            if t > t_fail:
+                state.h[3] = -1.0
+            return original(self, state, t)
+
+        monkeypatch.setattr(Noc, "check", failing)
+
+    return arm

@@ -8,7 +8,6 @@ import pytest
 import xarray as xr
 
 from avaflow1d.cli import main
-from avaflow1d.solvers.noc import Noc
 from scenes import CAP, CONFIGS, scene_doc
 
 
@@ -50,15 +49,8 @@ def test_solvers_lists_backends(capsys):
     assert out.startswith("noc") and "reconstruction" in out
 
 
-def test_failed_run_writes_what_it_had(tmp_path, monkeypatch, write_scene, capsys):
-    original = Noc.check
-
-    def failing(self, state, t):
-        if t > 0.6:
-            state.h[3] = -1.0
-        return original(self, state, t)
-
-    monkeypatch.setattr(Noc, "check", failing)
+def test_failed_run_writes_what_it_had(tmp_path, fail_noc_after, write_scene, capsys):
+    fail_noc_after(0.6)
     out = tmp_path / "failed.nc"
     scene = scene_doc(CAP, output__times=[0.0, 0.5, 2.0], boundaries__left="outflow")
     status = main(["run", str(write_scene(scene)), "-o", str(out)])

@@ -225,17 +225,9 @@ def test_rerun_command(files, tmp_path, capsys):
 # -- runs that stopped differently, bad tolerances, scenes the exact solution does not describe --
 
 
-def test_a_failed_run_against_a_successful_one_fails(cap_central, files, tmp_path, monkeypatch, capsys):
-    from avaflow1d.solvers.noc import Noc
-
-    original = Noc.check
-
-    def failing(self, state, t):
-        if t > 1.5:
-            state.h[3] = -1.0
-        return original(self, state, t)
-
-    monkeypatch.setattr(Noc, "check", failing)
+def test_a_failed_run_against_a_successful_one_fails(cap_central, files, tmp_path, monkeypatch, fail_noc_after,
+                                                     capsys):
+    fail_noc_after(1.5)
     failed = avaflow1d.run(_cap(), raise_on_failure=False)
     monkeypatch.undo()
     assert failed.attrs["run_status"] == "failed" and 1.0 < float(failed.time[-1]) < 2.0

@@ -136,17 +136,8 @@ def test_no_exact_curve_where_the_exact_solution_does_not_describe_the_run():
     assert _exact(avaflow1d.run(load_scene_dict(at_rest))) is None
 
 
-def test_paper_figures_say_which_run_failed(tmp_path, monkeypatch, capsys):
-    from avaflow1d.solvers.noc import Noc
-
-    original = Noc.check
-
-    def failing(self, state, t):
-        if t > 0.5:
-            state.h[3] = -1.0
-        return original(self, state, t)
-
-    monkeypatch.setattr(Noc, "check", failing)
+def test_paper_figures_say_which_run_failed(tmp_path, fail_noc_after, capsys):
+    fail_noc_after(0.5)
     configs = tmp_path / "configs"
     configs.mkdir()
     (configs / "a_cap.toml").write_text(to_toml(scene_doc(CAP, domain__cells=60, output__times=[0.0, 1.0],

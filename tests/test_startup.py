@@ -238,42 +238,28 @@ class Listen(event.Listener):
         pass
 
 with event.install_listener("numba:compile", Listen()):
-    for solver in sys.argv[2:]:
-        avaflow1d.run(load_scene(sys.argv[1], ["domain.cells=40", "output.times=[0, 0.5]"]), solver)
+    for solver, extra in json.loads(sys.argv[2]):
+        avaflow1d.run(load_scene(sys.argv[1], ["domain.cells=40", "output.times=[0, 0.5]", *extra]), solver)
 print(json.dumps([s for s in seen if s[0].startswith("avaflow1d")]))
 """
 
-
-@pytest.mark.slow
-def test_each_kernel_compiles_once(tmp_path):
-    """From an empty cache, noc then noc-ft compile every kernel once, with no literal arguments."""
-    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path))
-    out = subprocess.run([sys.executable, "-c", _COMPILES, str(CONFIGS / "parabolic_cap.toml"), "noc",
-                          "noc-ft"], check=True, capture_output=True, text=True, env=env, cwd=ROOT)
-    compiled = json.loads(out.stdout.strip().splitlines()[-1])
-    names = [name for _, name, _ in compiled]
-    assert "step" in names and "substep" in names
-    assert sorted(names) == sorted(set(names)), names   # none twice
-    literal = [(name, args) for _, name, args in compiled if any("Literal" in a for a in args)]
-    assert literal == []
-
-
-_COMPILES_ORDER3 = _COMPILES.replace(
-    'avaflow1d.run(load_scene(sys.argv[1], ["domain.cells=40", "output.times=[0, 0.5]"]), solver)',
-    'avaflow1d.run(load_scene(sys.argv[1], ["domain.cells=40", "output.times=[0, 0.5]", "solver.order=3", '
-    'f"solver.reconstruction={solver}", "boundaries.right=wall"]))')
+_ORDER3 = ["solver.order=3", "boundaries.right=wall"]
 
 
 @pytest.mark.slow
-def test_the_third_order_kernels_compile_once(tmp_path):
-    """From an empty cache, order 3 with weno3 then central3 (and a wall) compiles every kernel once."""
-    assert "solver.order=3" in _COMPILES_ORDER3
+@pytest.mark.parametrize("runs, expected", [
+    ([["noc", []], ["noc-ft", []]], {"step", "substep"}),
+    ([[None, _ORDER3 + ["solver.reconstruction=weno3"]], [None, _ORDER3 + ["solver.reconstruction=central3"]]],
+     {"step", "cweno3"}),
+], ids=["noc then noc-ft", "order 3: weno3 then central3 (and a wall)"])
+def test_each_kernel_compiles_once(runs, expected, tmp_path):
+    """From an empty cache, the runs compile every kernel once, with no literal arguments."""
     env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path))
-    out = subprocess.run([sys.executable, "-c", _COMPILES_ORDER3, str(CONFIGS / "parabolic_cap.toml"), "weno3",
-                          "central3"], check=True, capture_output=True, text=True, env=env, cwd=ROOT)
+    out = subprocess.run([sys.executable, "-c", _COMPILES, str(CONFIGS / "parabolic_cap.toml"), json.dumps(runs)],
+                         check=True, capture_output=True, text=True, env=env, cwd=ROOT)
     compiled = json.loads(out.stdout.strip().splitlines()[-1])
     names = [name for _, name, _ in compiled]
-    assert "step" in names and "cweno3" in names
+    assert expected <= set(names)
     assert sorted(names) == sorted(set(names)), names   # none twice
     literal = [(name, args) for _, name, args in compiled if any("Literal" in a for a in args)]
     assert literal == []
