@@ -18,7 +18,9 @@ from avaflow1d.solvers import kernels3
 from avaflow1d.solvers.exact_margins import ExactMarginHarness
 from scenes import CAP, CONFIGS, scene_doc
 from test_noc import V, shock_position
-from test_runout import TIMES as RUNOUT_TIMES, steepest_rise
+from test_runout import TIMES as RUNOUT_TIMES
+from test_runout import (assert_budget_and_positivity, assert_front_stops_and_a_shock_travels_upslope,
+                         assert_held_where_friction_can)
 from test_scaling import H, L, T, U, dimensionless, physical
 
 ORDER3 = ["solver.order=3", "solver.reconstruction=weno3"]
@@ -142,25 +144,12 @@ def runout():
 
 def test_runout_comes_to_rest_where_friction_can_hold_it(runout):
     """Problem 3: wherever zeta <= delta, u = 0 exactly and h unchanged from t = 30 to 60."""
-    ds = runout
-    rest = ds.zeta.values <= 30.0 + 1e-12
-    late = ds.sel(time=[30.0, 45.0, 60.0])
-    assert np.all(late.u.values[:, rest] == 0.0)
-    dh = np.abs(late.h.values[-1] - late.h.values[0])[rest]
-    assert dh.max() <= 1e-12 * float(ds.h.max())
+    assert_held_where_friction_can(runout)
 
 
 def test_runout_mass_positivity_front_and_shock(runout):
-    ds = runout
-    assert float(ds.h.min()) >= 0.0
-    budget = ds.mass - ds.mass[0] - ds.mass_inflow_left - ds.mass_inflow_right
-    assert np.all(np.abs(budget.values) <= 1e-12 * float(ds.mass[0]))
-    front = ds.x_front.sel(time=[18.0, 24.0, 30.0, 60.0]).values
-    assert 30.5 < front[0] < 33.0 and np.ptp(front) < 0.05          # measured 32.05, fixed
-    positions = [steepest_rise(ds, t) for t in (15.0, 18.0, 21.0, 24.0)]
-    xs = [p for p, _ in positions]
-    assert all(jump > 0.1 for _, jump in positions)
-    assert all(b <= a for a, b in zip(xs, xs[1:])) and xs[-1] < xs[0] - 2.0
+    assert_budget_and_positivity(runout)
+    assert_front_stops_and_a_shock_travels_upslope(runout)     # front measured 32.05, fixed
 
 
 def test_captured_cap_conserves_mass_and_stays_positive():

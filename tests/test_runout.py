@@ -30,15 +30,13 @@ def runout(request):
     return request.param, run(request.param)
 
 
-def test_mass_positivity(runout):
-    _, ds = runout
+def assert_budget_and_positivity(ds):
     assert np.all(np.isfinite(ds.h.values)) and float(ds.h.min()) >= 0.0
     budget = ds.mass - ds.mass[0] - ds.mass_inflow_left - ds.mass_inflow_right
     assert np.all(np.abs(budget.values) <= 1e-12 * float(ds.mass[0]))
 
 
-def test_front_stops_and_a_shock_travels_upslope(runout):
-    _, ds = runout
+def assert_front_stops_and_a_shock_travels_upslope(ds):
     front = ds.x_front.sel(time=[18.0, 24.0, 30.0, 60.0]).values
     assert 30.5 < front[0] < 33.0 and np.ptp(front) < 0.05
     positions = [steepest_rise(ds, t) for t in (15.0, 18.0, 21.0, 24.0)]
@@ -47,15 +45,26 @@ def test_front_stops_and_a_shock_travels_upslope(runout):
     assert all(b <= a for a, b in zip(xs, xs[1:])) and xs[-1] < xs[0] - 2.0   # and moves upslope
 
 
-def test_noc_holds_the_deposit_where_friction_can(runout):
-    """Wherever zeta <= delta: u = 0 exactly and h unchanged to 1e-12 from t = 30 to 60
-    (noc and noc-ft; noc-ft's resting margins are split like resting cells, docs/rest.md)."""
-    solver, ds = runout
+def assert_held_where_friction_can(ds):
+    """Wherever zeta <= delta: u = 0 exactly and h unchanged to 1e-12 from t = 30 to 60."""
     rest = ds.zeta.values <= 30.0 + 1e-12
     late = ds.sel(time=[30.0, 45.0, 60.0])
     assert np.all(late.u.values[:, rest] == 0.0)
     dh = np.abs(late.h.values[-1] - late.h.values[0])[rest]
     assert dh.max() <= 1e-12 * float(ds.h.max())
+
+
+def test_mass_positivity(runout):
+    assert_budget_and_positivity(runout[1])
+
+
+def test_front_stops_and_a_shock_travels_upslope(runout):
+    assert_front_stops_and_a_shock_travels_upslope(runout[1])
+
+
+def test_noc_holds_the_deposit_where_friction_can(runout):
+    """noc and noc-ft (noc-ft's resting margins are split like resting cells, docs/rest.md)."""
+    assert_held_where_friction_can(runout[1])
 
 
 def test_noc_ft_deposit_is_exactly_at_rest(runout):
