@@ -39,7 +39,7 @@ def build(v, setting, resolved):
         )
     release = _release(rel, resolved["release"], domain)
     boundaries = Boundaries(v["boundaries"]["left"], v["boundaries"]["right"])
-    solver = _solver(v["solver"], resolved["solver"], setting)
+    solver = _solver(v["solver"], setting)
     output = _output(v["output"], resolved["output"])
     return dict(
         title=sc["title"],
@@ -94,7 +94,7 @@ def _topography(t, raw, domain):
         points = MappingProxyType(dict(points))
     extracted = {}
     if kind == "dem":
-        extracted = dem_track(t, domain)
+        extracted = dem_track(t)
         points = extracted["points"]
     topography = Topography(
         kind=kind,
@@ -141,7 +141,7 @@ def _release(r, raw, domain):
                 "release.position",
                 f"{fmt(raw['position'])} lies outside the domain [{domain.x_min:g}, {domain.x_max:g}]",
             )
-        _has_material(release, raw)
+        _has_material(release)
         return release
     else:
         pts = r["points"]
@@ -158,7 +158,7 @@ def _release(r, raw, domain):
         lo_hi = release.support
         key = "release.points.x"
     lo, hi = lo_hi
-    _has_material(release, raw)
+    _has_material(release)
     if lo < domain.x_min or hi > domain.x_max:
         raise SceneError(
             key,
@@ -167,7 +167,7 @@ def _release(r, raw, domain):
     return release
 
 
-def _has_material(release, raw):
+def _has_material(release):
     """Refuse a release without material: a run of nothing has no front, tail or deposit."""
     if release.kind == "riemann" and release.left_h == 0.0 and release.right_h == 0.0:
         raise SceneError("release", "has left_h = right_h = 0: it releases no material")
@@ -175,7 +175,7 @@ def _has_material(release, raw):
         raise SceneError("release.points.h", "is 0 everywhere: the release has no material")
 
 
-def _solver(s, raw, setting):
+def _solver(s, setting):
     # Imported when a scene is built, not with the scene package: it loads the backends.
     from ..solvers import registry as solver_registry
 

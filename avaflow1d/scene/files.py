@@ -80,7 +80,7 @@ def resolve_dem(doc, base_dir, setting):
         topo[f"{key}_sha256"] = digest
 
 
-def dem_track(t, domain):
+def dem_track(t):
     """Read a DEM track's files and extract its profile (avaflow1d.gis)."""
     from .. import gis
 

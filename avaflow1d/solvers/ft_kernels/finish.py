@@ -146,7 +146,7 @@ def _finish(mf, nm, marg, hh, mm, dh, dm, beta, hs, ms, fh, conv, press, h_new, 
         mg = _mg(mf, k)
         s = mg.sigma
         done, r, rslope = _resting(mg, hh, mm, dh, dm, beta, hs, ms, fh, conv, press, parity, dt,
-                                   coef, x0, dx, fto, ftf, rest, has_rest, has_resist, has_u2,
+                                   coef, dx, fto, ftf, rest, has_rest, has_resist, has_u2,
                                    h_dry, switching)
         if retry and held[k]:
             oth = (mg.P - parity if s < 0 else mg.P - 1 - parity) - s
@@ -167,7 +167,7 @@ def _finish(mf, nm, marg, hh, mm, dh, dm, beta, hs, ms, fh, conv, press, h_new, 
             if abs(v) * dt > lam_cfl * dx:
                 return REJECT, h_new, m_new, rest_out, any_rest, marg_new, abs(v), False
             r = _update(mg, hh, mm, dh, dm, beta, hs, ms, fh, conv, press, parity, dt, v, acc,
-                        _fraction(mg, fto[FTI_FACE] == 1), coef, x0, dx, fto, ftf, has_resist,
+                        _fraction(mg, fto[FTI_FACE] == 1), coef, dx, fto, ftf, has_resist,
                         has_u2, h_dry, _KMODE[0])
         for idx, hv, mv in ((r.inner_new, r.h_in, r.m_in), (r.outer_new, r.h_out, r.m_out)):
             if 0 <= idx < nn:

@@ -14,7 +14,7 @@ from .table import _KMODE, FTF_EMPTY, FTI_FACE, FTI_SOURCE, KIND_FAN, Update
 
 
 @njit(cache=True)
-def _update(mg, hh, mm, dh, dm, beta, hs, ms, fh, conv, press, parity, dt, v, acc, alpha, coef, x0,
+def _update(mg, hh, mm, dh, dm, beta, hs, ms, fh, conv, press, parity, dt, v, acc, alpha, coef,
             dx, fto, ftf, has_resist, has_u2, h_dry, kmode):
     """(72)-(74) for a margin moving with outward speed v and acceleration acc.
 
@@ -139,7 +139,7 @@ def _update(mg, hh, mm, dh, dm, beta, hs, ms, fh, conv, press, parity, dt, v, ac
 
 
 @njit(cache=True)
-def _resting(mg, hh, mm, dh, dm, beta, hs, ms, fh, conv, press, parity, dt, coef, x0, dx, fto, ftf,
+def _resting(mg, hh, mm, dh, dm, beta, hs, ms, fh, conv, press, parity, dt, coef, dx, fto, ftf,
              rest_old, has_rest_old, has_resist, has_u2, h_dry, switching):
     """The update of a margin whose material is at rest, if friction holds it.
 
@@ -161,16 +161,16 @@ def _resting(mg, hh, mm, dh, dm, beta, hs, ms, fh, conv, press, parity, dt, coef
         # margin cell (case I): its outer part is exactly that margin cell.
         outer = min(max(0.5 * h_P + s * 0.125 * rest_old[P - 1], 0.0), h_P)
         alpha = outer / h_P
-    r = _update(mg, hh, mm, dh, dm, beta, hs, ms, fh, conv, press, parity, dt, 0.0, 0.0, alpha, coef, x0, dx,
+    r = _update(mg, hh, mm, dh, dm, beta, hs, ms, fh, conv, press, parity, dt, 0.0, 0.0, alpha, coef, dx,
                 fto, ftf, has_resist, has_u2, h_dry, _KMODE[0])
     if r.m_in != 0.0 or r.m_out != 0.0:
         if not switching:
             return False, empty, 0.0
         # At rest the earth pressure may be anything between K_act and K_pass: held
         # if some K in that range lets friction hold both cells (as in the interior).
-        ra = _update(mg, hh, mm, dh, dm, beta, hs, ms, fh, conv, press, parity, dt, 0.0, 0.0, alpha, coef, x0, dx,
+        ra = _update(mg, hh, mm, dh, dm, beta, hs, ms, fh, conv, press, parity, dt, 0.0, 0.0, alpha, coef, dx,
                      fto, ftf, has_resist, has_u2, h_dry, _KMODE[1])
-        rp = _update(mg, hh, mm, dh, dm, beta, hs, ms, fh, conv, press, parity, dt, 0.0, 0.0, alpha, coef, x0, dx,
+        rp = _update(mg, hh, mm, dh, dm, beta, hs, ms, fh, conv, press, parity, dt, 0.0, 0.0, alpha, coef, dx,
                      fto, ftf, has_resist, has_u2, h_dry, _KMODE[2])
         if not (K._held(ra.trial_in, rp.trial_in, max(ra.limit_in, rp.limit_in))
                 and K._held(ra.trial_out, rp.trial_out, max(ra.limit_out, rp.limit_out))):

@@ -60,14 +60,14 @@ def pad(h, m, parity, iopt, fopt):
     h_dry = fopt[FOPT_H_DRY]
     if kl == _FREE or kl == _OUTFLOW:
         # Indices as int64 values, not literals (each literal would be a compilation).
-        _open_ghosts(hp, mp, np.int64(2), np.int64(1), np.int64(0), -1.0, h_dry)
+        _open_ghosts(hp, mp, np.int64(2), np.int64(1), np.int64(0), h_dry)
     if kr == _FREE or kr == _OUTFLOW:
-        _open_ghosts(hp, mp, n + 1, n + 2, n + 3, 1.0, h_dry)
+        _open_ghosts(hp, mp, n + 1, n + 2, n + 3, h_dry)
     return hp, mp
 
 @njit(cache=True, error_model="numpy")
-def _open_ghosts(hp, mp, edge, g0, g1, normal, h_dry):
-    """Ghosts g0, g1 of an open end next to the boundary cell `edge` (outward normal +-1).
+def _open_ghosts(hp, mp, edge, g0, g1, h_dry):
+    """Ghosts g0, g1 of an open end next to the boundary cell `edge`.
 
     h extrapolated (82) is never below 0, and the ghosts move with the boundary
     cell's velocity, so a thinning tail cannot leave a ghost with momentum and no
