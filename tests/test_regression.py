@@ -24,6 +24,6 @@ def test_a_change_is_seen():
     ds = stored("noc")
     changed = ds.copy(deep=True)
     changed["h"][2, 30] = changed["h"][2, 30] * (1.0 + 1e-10)
-    assert differences(changed, ds) == [] or differences(changed, ds)[0].startswith("h: differs")
-    assert differences(changed, ds) != []
+    found = differences(changed, ds)
+    assert found and found[0].startswith("h: differs")
     assert differences(ds.drop_vars("u_max"), ds)[0].startswith("data variables differ")
