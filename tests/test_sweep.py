@@ -351,3 +351,12 @@ def test_members_carry_their_compile_time_and_say_when_they_compile(small, monke
     assert ds["run_compile_time_s"].dims == ("member",) and ds["run_compile_time_s"].attrs["units"] == "s"
     assert np.all(ds["run_compile_time_s"].values >= 0.0)
     assert "run_compile_time_s" not in ds.attrs
+
+
+def test_an_attribute_only_some_backends_write_is_kept_per_member(small):
+    """noc-ft says which margins it tracks (front_tracking); in a sweep with noc first,
+    that attribute is a member variable, empty for the noc members."""
+    ds = avaflow1d.sweep(small, ["solver.name=noc,noc-ft"], workers=0, progress=False)
+    assert "front_tracking" not in ds.attrs
+    said = [str(v) for v in ds["front_tracking"].values]
+    assert said[0] == "" and "tracked" in said[1]

@@ -32,9 +32,10 @@ def assemble(plan, parts):
     is NaN for it (an empty string for strings), a backend's own dimensions (the
     Lagrangian nodes) are padded with NaN to the largest member's size, and a
     variable attribute that differs between members is dropped.  Global
-    attributes that every member that ran shares stay global; those of the
-    first member that ran which the others do not share become member variables
-    ``run attribute NAME of each member``.
+    attributes that every member that ran shares stay global; any other that a
+    member carries (one that differs, or that only some backends write, such as
+    noc-ft's ``front_tracking``) becomes a member variable ``run attribute NAME
+    of each member``, empty or NaN for the members without it.
     """
     scene = plan.scene
     order = [parts[i] for i in range(len(plan.members))]
@@ -53,12 +54,13 @@ def assemble(plan, parts):
 
 
 def _split_attrs(ran, order):
-    """The global attributes all members that ran share, and member variables of the others."""
+    """The global attributes all members that ran share, and member variables of all others."""
     if not ran:
         return {"Conventions": CONVENTIONS}, {}
     data = {name for p in order for name in p.data_vars} | {"x_bounds", "overrides"}
     common, differing = {}, {}
-    for name, value in ran[0].attrs.items():
+    for name in dict.fromkeys(name for p in ran for name in p.attrs):
+        value = ran[0].attrs.get(name)
         if all(name in p.attrs and np.array_equal(p.attrs[name], value) for p in ran):
             common[name] = value
         elif name not in data:
