@@ -140,6 +140,9 @@ class NocFt(Noc):
         # Without any margin the scheme is `noc` with its cut-off vacuum.
         self._iopt_captured = self._iopt.copy()
         self._iopt_captured[self._k.IOPT_CUTOFF] = 1
+        if self._k3 is not None:
+            self._iopt3_captured = self._iopt3.copy()
+            self._iopt3_captured[self._k.IOPT_CUTOFF] = 1
         self._initial_margins, self._untracked = self._release_margins()
         #: A body may leave a wall at any step (`_separations`): look at every step.
         self._walls = "wall" in (problem.left, problem.right)
@@ -341,10 +344,8 @@ class NocFt(Noc):
         rest = state.rest
         rest_in = self._no_rest if rest is None else rest
         if self._k3 is not None:
-            iopt3 = self._iopt3.copy()
-            iopt3[self._k.IOPT_CUTOFF] = 1
             status, h, m, rest, any_rest, left, right, speed = self._k3.step(
-                state.h, state.m, rest_in, rest is not None, self._coef3[0], self._coef3[1], iopt3,
+                state.h, state.m, rest_in, rest is not None, self._coef3[0], self._coef3[1], self._iopt3_captured,
                 self._fopt3, dt)
         else:
             status, h, m, rest, any_rest, left, right, speed = self._k.step(
@@ -417,7 +418,8 @@ class NocFt(Noc):
         """An avalanche within three cells, advanced as the parabolic similarity cap.
 
         With margin cells adjacent (or one) the wedges (51) and the fits have no
-        inner cells.  The content is then taken as the cap (2.2) of the same mass,
+        inner cells.  The content is then taken as the similarity cap (docs/theory.md,
+        "Exact solutions") of the same mass,
         margins and margin velocities: its centre moves with the mean velocity
         under the mean driving and friction, its half length g with
         g'' = 3 beta M / (2 g^2) (24)-(26); its exact cell averages on the new grid,
