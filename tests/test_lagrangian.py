@@ -13,7 +13,7 @@ from avaflow1d.scene import load_scene, load_scene_dict
 from avaflow1d.solvers import Problem
 from avaflow1d.solvers.lagrangian import (Ends, Lagrangian, LagrangianState, kick, margin_slope,
                                           node_gradients, reconstruct, remap, remap_hermite)
-from scenes import CAP, CONFIGS, DAM_BREAK, scene_doc
+from scenes import CAP, CONFIGS, DAM_BREAK, PHYSICAL, scene_doc
 
 TABLE_TIMES = [1.0, 2.0, 4.0, 6.0, 8.0]
 #: The paper's Table I, Lagrangian columns (scale 1e-4; docs/lagrangian.md).
@@ -478,16 +478,9 @@ def test_dam_break_deposit_on_flat_ground_comes_to_rest(cells):
 
 def test_pile_against_a_downslope_wall_comes_to_rest():
     """zeta = 35 > delta = 30: only the wall can hold it; once stopped it stays."""
-    doc = {
-        "scene": {"title": "pile", "units": "physical"},
-        "domain": {"x_min": "0 m", "x_max": "100 m", "cells": 50},
-        "topography": {"kind": "plane", "inclination": "35 deg"},
-        "material": {"basal_friction": "30 deg", "internal_friction": "32 deg"},
-        "release": {"kind": "cap", "centre": "80 m", "half_length": "10 m", "height": "2 m"},
-        "boundaries": {"left": "free", "right": "wall"},
-        "solver": {"name": "lagrangian"},
-        "output": {"times": ["0 s", "80 s", "160 s"]},
-    }
+    doc = scene_doc(PHYSICAL, domain__x_max="100 m", release__centre="80 m", release__half_length="10 m",
+                    boundaries__left="free", boundaries__right="wall", solver__name="lagrangian",
+                    output__times=["0 s", "80 s", "160 s"])
     ds = avaflow1d.run(load_scene_dict(doc))
     assert np.all(ds.node_u.sel(time=[80.0, 160.0]).values == 0.0)
     np.testing.assert_array_equal(ds.node_x.sel(time=160.0).values, ds.node_x.sel(time=80.0).values)
@@ -499,16 +492,9 @@ def test_pile_against_a_downslope_wall_comes_to_rest():
 def test_a_wall_the_release_does_not_touch_stops_the_material():
     """Before: the cap passed through the downslope wall (all of it "left through the wall",
     x_front at 39 km in a 300 m domain)."""
-    doc = {
-        "scene": {"title": "wall", "units": "physical"},
-        "domain": {"x_min": "0 m", "x_max": "300 m", "cells": 100},
-        "topography": {"kind": "plane", "inclination": "35 deg"},
-        "material": {"basal_friction": "30 deg", "internal_friction": "32 deg"},
-        "release": {"kind": "cap", "centre": "60 m", "half_length": "20 m", "height": "4.5 m"},
-        "boundaries": {"left": "free", "right": "wall"},
-        "solver": {"name": "lagrangian"},
-        "output": {"times": ["0 s", "10 s", "20 s", "30 s"]},
-    }
+    doc = scene_doc(PHYSICAL, domain__x_max="300 m", domain__cells=100, release__centre="60 m",
+                    release__height="4.5 m", boundaries__left="free", boundaries__right="wall",
+                    solver__name="lagrangian", output__times=["0 s", "10 s", "20 s", "30 s"])
     ds = avaflow1d.run(load_scene_dict(doc))
     assert ds.attrs["run_status"] == "success"
     assert np.all(ds.node_x.values <= 300.0)
