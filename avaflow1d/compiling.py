@@ -8,20 +8,68 @@ listens to numba's compile events (``numba.core.event``, numba's event API for
 applications) while a run executes.  It sees a compile of any compiled module of
 the package, says so when the first one starts, and adds up the time spent in
 them, which the driver keeps out of the run's wall time.
+
+`with_stack_room` runs a call so that numba's compiler, which is Python, does
+not trip over a defect of CPython's frame stack, and `prebuild` compiles a
+backend's kernels on two cores (docs/performance.md, "The first run").
 """
 
 from __future__ import annotations
 
 import functools
+import importlib
+import json
+import os
 import sys
 import threading
 import time
+from typing import NamedTuple
 
-__all__ = ["CompileClock", "ESTIMATE_S", "announce"]
+__all__ = ["CompileClock", "ESTIMATE_S", "Plan", "announce", "prebuild", "with_stack_room"]
 
-#: Seconds a first run spends compiling: the README's cap with noc takes 8 to
-#: 10 s on two cores (benchmarks/startup.py measures it).
-ESTIMATE_S = 10
+#: Seconds a first run spends compiling: the README's cap with noc takes about
+#: 6 s on two cores, a noc-ft run after it about 8 s (benchmarks/startup.py
+#: measures both).
+ESTIMATE_S = 8
+
+
+#: Slots of the frame `with_stack_room` calls from: 8 bytes each, so that with
+#: CPython's 1000 slots of head room the frame asks for just over 256 KiB and
+#: gets a 512 KiB chunk of the frame stack, about 270 KB of it free above it.
+_ROOM_SLOTS = 31_800
+
+
+def with_stack_room(fn, /, *args, **kwargs):
+    """Call ``fn(*args, **kwargs)`` from a frame with room above it on the frame stack.
+
+    CPython up to 3.12 keeps Python frames in chunks of 16 KiB and frees a chunk
+    as soon as the frame at its start returns (CPython issue gh-142183; 3.13 and
+    later keep one spare chunk).  A loop deep in numba's compiler whose callee
+    lands on a chunk boundary then maps and unmaps a chunk on every call: in a
+    first run about a million ``mmap``/``munmap`` pairs and page faults, 3 to 4 s
+    of system time on top of the compile itself.  A frame as large as this
+    one's makes the interpreter give it a chunk of its own with about 270 KB
+    free above it, more than the compiler's deepest stack needs, so no chunk
+    boundary lies inside the compile.  The frame costs one allocation and about
+    0.1 ms per call; it changes nothing else.
+    """
+    return _roomy_caller()(fn, args, kwargs)
+
+
+@functools.cache
+def _roomy_caller():
+    """The caller of `with_stack_room`: its local names make its frame large; they are never bound.
+
+    The source is a constant of this module (no outside input); it is compiled
+    because Python has no other way to declare 31,800 local variables.
+    """
+    names = ", ".join(f"_{i}" for i in range(_ROOM_SLOTS))
+    source = ("def call(fn, args, kwargs):\n"
+              f"    if False:\n        {names} = None\n"
+              "    return fn(*args, **kwargs)\n")
+    namespace = {}
+    exec(compile(source, __name__, "exec"), namespace)   # noqa: S102 -- constant source
+    return namespace["call"]
 
 
 def announce(estimate, stream=None):
@@ -110,3 +158,121 @@ def _listener_class():
                 self.clock.compiles += 1
 
     return Listener
+
+
+# -- compiling on two cores -------------------------------------------------------------
+
+#: Environment variable: "0" compiles every kernel in the run's own process.
+WORKER_VARIABLE = "AVAFLOW1D_COMPILE_WORKER"
+#: Seconds a run waits for its compile worker before compiling the rest itself.
+_WORKER_TIMEOUT = 300.0
+
+
+class Plan(NamedTuple):
+    """Where a backend's first run compiles its kernels (`prebuild`).
+
+    Each entry is ``(module, function, argument codes)``: codes ``f``, ``i``,
+    ``b`` are float64, int64 and bool scalars, ``f1``, ``i1``, ``b1``, ``f2``
+    ... C-contiguous arrays of that type and number of dimensions, exactly the
+    types the compiled step passes (a test compares them with a run's compiles).
+
+    Attributes
+    ----------
+    probe : tuple
+        A small kernel compiled first: if it has to be compiled rather than
+        loaded from the cache, the cache is cold.
+    here : tuple of tuple
+        Kernels compiled in the run's process.
+    worker : tuple of tuple
+        Kernels compiled at the same time by a second process, into the on-disk
+        cache, where the run's process then loads them.
+    """
+
+    probe: tuple
+    here: tuple
+    worker: tuple
+
+
+def prebuild(plan, clock):
+    """Compile `plan`'s kernels on two cores if the kernel cache is cold.
+
+    numba compiles one function at a time (a lock per process), and a step's
+    kernel compiles its callees inside it; the callees of the largest pieces
+    are independent, so a second process compiles some of them into the shared
+    on-disk cache while this one compiles the others.  The step's kernel, when
+    the run first calls it, then only links them.  With the cache warm the
+    probe loads and nothing else happens; with one core, or with
+    ``AVAFLOW1D_COMPILE_WORKER=0``, the run compiles everything itself as it
+    goes.  A worker that fails or hangs only costs time: what it did not
+    compile, this process compiles when the run needs it.  Seconds waiting for
+    the worker are added to ``clock.seconds``.
+    """
+    if plan is None:
+        return
+    before = clock.compiles
+    _compile([plan.probe])
+    if clock.compiles == before or os.environ.get(WORKER_VARIABLE, "1") == "0" or _cores() < 2:
+        return
+    worker = _start_worker(plan.worker)
+    try:
+        _compile(plan.here)
+    except BaseException:
+        if worker is not None:
+            worker.kill()
+            worker.wait()
+        raise
+    if worker is not None:
+        import subprocess
+
+        start = time.perf_counter()
+        try:
+            worker.wait(timeout=_WORKER_TIMEOUT)
+        except subprocess.TimeoutExpired:
+            worker.kill()
+            worker.wait()
+        clock.seconds += time.perf_counter() - start
+
+
+def _argtypes(codes):
+    """The numba argument types of a `Plan` entry's codes."""
+    from numba import types
+
+    scalar = {"f": types.float64, "i": types.int64, "b": types.boolean}
+    return tuple(types.Array(scalar[c[0]], int(c[1:]), "C") if len(c) > 1 else scalar[c[0]]
+                 for c in codes.split())
+
+
+def _compile(entries):
+    for module, name, codes in entries:
+        getattr(importlib.import_module(module), name).compile(_argtypes(codes))
+
+
+def _cores():
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:   # not on every platform
+        return os.cpu_count() or 1
+
+
+def _start_worker(entries):
+    """A second interpreter compiling `entries` into the kernel cache, or None if it cannot start.
+
+    It imports this very package (its parent directory first on its path), so
+    it writes the cache entries of the same source files.
+    """
+    import subprocess
+
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    code = ("import sys; sys.path.insert(0, sys.argv[1]); "
+            "from avaflow1d.compiling import _work; _work(sys.argv[2])")
+    try:
+        return subprocess.Popen([sys.executable, "-c", code, root, json.dumps(entries)],
+                                stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+                                stderr=subprocess.DEVNULL)
+    except OSError:
+        return None
+
+
+def _work(entries):
+    """The compile worker's job: the entries (JSON) compiled into the cache."""
+    with_stack_room(_compile, [tuple(e) for e in json.loads(entries)])

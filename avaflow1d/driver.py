@@ -104,10 +104,16 @@ def integrate(backend, times, progress=None, *, budget=True, rest_span=None, on_
         On failure its status is ``"failed"`` and it holds every output reached
         plus the last good state.
     """
-    from .compiling import CompileClock
+    from .compiling import CompileClock, prebuild, with_stack_room
+
+    def compile_and_integrate(clock):
+        # A backend-like object without kernels need not define compile_plan.
+        plan = getattr(backend, "compile_plan", None)
+        prebuild(plan() if plan is not None else None, clock)
+        return _integrate(backend, times, progress, clock, budget, rest_span, on_step)
 
     with CompileClock(on_compile) as clock:
-        record = _integrate(backend, times, progress, clock, budget, rest_span, on_step)
+        record = with_stack_room(compile_and_integrate, clock)
     record.compile_time = clock.seconds
     return record
 

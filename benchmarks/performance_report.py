@@ -253,13 +253,42 @@ def main(argv=None):
     ]
     if cold:
         md += [
-            "First runs with an empty kernel cache (a fresh `NUMBA_CACHE_DIR`) against warm ones:",
+            "### The first run",
+            "",
+            "First runs with an empty kernel cache (a fresh `NUMBA_CACHE_DIR`) against warm ones",
+            "(the compile CPU time counts both processes: the run's and its compile worker's):",
             "",
             "| run | compile s (`run_compile_time_s`) | compile CPU s | said so | warm process s | cold process s |",
             "|---|---|---|---|---|---|",
             *[f"| {label} | {e['cold']['run_compile_time_s']:.2f} | {e['cold']['compile_cpu_s']:.2f} | "
               f"{'yes' if e['cold']['said_compiling'] else 'no'} | {e['warm']['process_s']:.2f} | "
               f"{e['cold']['process_s']:.2f} |" for label, e in cold.items()],
+            "",
+            "What makes the first run take this long, and what keeps it short:",
+            "",
+            "- numba's compiler is Python and runs deep in the interpreter's frame stack.",
+            "  CPython up to 3.12 keeps frames in 16 KiB chunks and frees a chunk as soon as",
+            "  the frame at its start returns (CPython issue gh-142183, fixed in 3.13 and",
+            "  3.14 by keeping a spare chunk); a compiler loop whose callee sits on a chunk",
+            "  boundary then maps and unmaps memory on every call.  The README's first run",
+            "  made about a million `mmap`/`munmap` pairs and page faults, 3 to 4 s of system",
+            "  time.  The run is called from a frame large enough to be given a 512 KiB chunk",
+            "  of its own (`avaflow1d.compiling.with_stack_room`): about 70,000 page faults",
+            "  and 0.2-0.3 s of system time remain, those of any compile.",
+            "- numba links a copy of every callee into each caller's code and optimises and",
+            "  translates it again, so each level of calls between compiled functions costs",
+            "  the whole tree below it once more.  One compiled function holds the loop over",
+            "  the two substeps of a step and the substep itself (`kernels.advance`,",
+            "  `ft_kernels.ft_advance`); `step` and `substep` are Python calls of it.",
+            "- numba compiles one function at a time, but the step's largest pieces are",
+            "  independent: with the cache cold, a second process compiles the corrector (and",
+            "  noc-ft's margin update) into the on-disk cache while the run's process",
+            "  compiles the rest (`avaflow1d.compiling.prebuild`, the plans in",
+            "  `avaflow1d/solvers/plans.py`); the step then only links them.  With one core,",
+            "  or `AVAFLOW1D_COMPILE_WORKER=0`, a run compiles everything itself.",
+            "- Each kernel compiles once: no literal arguments (each would be a",
+            "  specialisation of its own), no generic array code (slice assignment,",
+            "  `np.where`) in the kernels.",
             "",
         ]
     md += [

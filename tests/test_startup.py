@@ -19,7 +19,7 @@ import xarray as xr
 
 import avaflow1d
 from avaflow1d.output.io import direct_writable, to_netcdf4, write_netcdf
-from avaflow1d.scene import load_scene_dict
+from avaflow1d.scene import load_scene, load_scene_dict
 from scenes import CAP, CONFIGS, PHYSICAL, ROOT, SHOCK, map_profile, scene_doc
 
 #: Modules `avaflow1d run` of a dimensionless scene must not load.  (numba
@@ -206,7 +206,7 @@ def test_run_reports_compile_time(monkeypatch, tmp_path, capsys):
     scene = CONFIGS / "parabolic_cap.toml"
     assert main(["run", str(scene), "--set", "domain.cells=40", "-o", str(tmp_path / "a.nc")]) == 0
     captured = capsys.readouterr()
-    assert "avaflow1d: compiling the numerical kernels (once per environment), about 10 s\n" in captured.err
+    assert "avaflow1d: compiling the numerical kernels (once per environment), about 8 s\n" in captured.err
     assert "s compiling)" in captured.out   # the summary line
     with xr.open_dataset(tmp_path / "a.nc") as ds:
         assert ds.attrs["run_compile_time_s"] > 0.0
@@ -246,23 +246,56 @@ print(json.dumps([s for s in seen if s[0].startswith("avaflow1d")]))
 _ORDER3 = ["solver.order=3", "boundaries.right=wall"]
 
 
+def _cold_compiles(runs, cache, worker):
+    """The kernels the runs compile in their own process from an empty cache: (module, name, args)."""
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(cache), AVAFLOW1D_COMPILE_WORKER="1" if worker else "0")
+    out = subprocess.run([sys.executable, "-c", _COMPILES, str(CONFIGS / "parabolic_cap.toml"), json.dumps(runs)],
+                         check=True, capture_output=True, text=True, env=env, cwd=ROOT)
+    return [tuple(c[:2]) + (tuple(c[2]),) for c in json.loads(out.stdout.strip().splitlines()[-1])]
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("runs, expected", [
-    ([["noc", []], ["noc-ft", []]], {"step", "substep"}),
+    ([["noc", []], ["noc-ft", []]], {"advance", "ft_advance"}),
     ([[None, _ORDER3 + ["solver.reconstruction=weno3"]], [None, _ORDER3 + ["solver.reconstruction=central3"]]],
      {"step", "cweno3"}),
 ], ids=["noc then noc-ft", "order 3: weno3 then central3 (and a wall)"])
 def test_each_kernel_compiles_once(runs, expected, tmp_path):
     """From an empty cache, the runs compile every kernel once, with no literal arguments."""
-    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path))
-    out = subprocess.run([sys.executable, "-c", _COMPILES, str(CONFIGS / "parabolic_cap.toml"), json.dumps(runs)],
-                         check=True, capture_output=True, text=True, env=env, cwd=ROOT)
-    compiled = json.loads(out.stdout.strip().splitlines()[-1])
+    compiled = _cold_compiles(runs, tmp_path, worker=False)
     names = [name for _, name, _ in compiled]
     assert expected <= set(names)
     assert sorted(names) == sorted(set(names)), names   # none twice
     literal = [(name, args) for _, name, args in compiled if any("Literal" in a for a in args)]
     assert literal == []
+    if runs[0][0] == "noc":
+        # The compile plans name exactly the kernels and argument types the runs compile.
+        from avaflow1d.compiling import _argtypes
+        from avaflow1d.solvers.plans import NOC, NOC_FT
+
+        done = set(compiled)
+        for plan in (NOC, NOC_FT):
+            for module, name, codes in (plan.probe, *plan.here, *plan.worker):
+                assert (module, name, tuple(str(t) for t in _argtypes(codes))) in done, (name, codes)
+
+
+@pytest.mark.slow
+def test_a_cold_run_compiles_on_two_cores(tmp_path):
+    """With an empty cache, the worker's kernels come from the cache, and the results are the serial run's."""
+    plan_worker = {("avaflow1d.solvers.kernels.corrector", "correct"), ("avaflow1d.solvers.ft_kernels.finish", "_finish")}
+    compiled = _cold_compiles([["noc", []], ["noc-ft", []]], tmp_path / "cache", worker=True)
+    here = {(module, name) for module, name, _ in compiled}
+    assert ("avaflow1d.solvers.kernels.stepping", "advance") in here       # linked here
+    assert ("avaflow1d.solvers.ft_kernels.step", "ft_advance") in here
+    assert not plan_worker & here                                          # compiled by the worker
+    scene = load_scene(CONFIGS / "parabolic_cap.toml", ["domain.cells=40", "output.times=[0, 0.5]"])
+    for solver in ("noc", "noc-ft"):
+        subprocess.run(
+            [sys.executable, "-c", "import sys, avaflow1d, numpy as np; ds = avaflow1d.run(sys.argv[1], sys.argv[2], "
+             "overrides=['domain.cells=40', 'output.times=[0, 0.5]']); np.save(sys.argv[3], ds['h'].values)",
+             str(CONFIGS / "parabolic_cap.toml"), solver, str(tmp_path / "h.npy")],
+            check=True, env=dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache")), cwd=ROOT)
+        np.testing.assert_array_equal(np.load(tmp_path / "h.npy"), avaflow1d.run(scene, solver)["h"].values)
 
 
 # -- the netCDF writer ----------------------------------------------------------------

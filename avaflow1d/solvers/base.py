@@ -224,6 +224,10 @@ class Backend:
         """Elementary steps taken by one `step` (2 for the staggered scheme)."""
         return 1
 
+    def compile_plan(self):
+        """The `avaflow1d.compiling.Plan` of the kernels this backend compiles, or None."""
+        return None
+
     # -- what the driver checks after every step -------------------------------------
     def boundary_volumes(self, state):
         """Net volumes (per unit width) that have entered through x_min and x_max since t = 0.

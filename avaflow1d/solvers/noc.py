@@ -248,6 +248,11 @@ class Noc(Backend):
     def steps_per_call(self):
         return 2
 
+    def compile_plan(self):
+        from .plans import NOC
+
+        return NOC if self._k3 is None else None
+
     def max_step(self, state):
         return 2.0 * self.problem.cfl * self.dx / max(self._max_speed(state), 1e-300)
 

@@ -284,6 +284,11 @@ class NocFt(Noc):
             if not math.isfinite(x):
                 raise SimulationFailed(f"a margin position is not finite at t = {t:.6g}", time=t)
 
+    def compile_plan(self):
+        from .plans import NOC_FT
+
+        return NOC_FT if self._k3 is None else None
+
     # -- the step --------------------------------------------------------------------
     def step(self, state, dt):
         F = self._F

@@ -1,12 +1,13 @@
 """The compiled noc-ft step: NT interior plus the tracking update of every margin.
 
-One elementary staggered step of `noc-ft` (docs/front_tracking.md) is one call of
-`ft_substep`: the interior pieces of `avaflow1d.solvers.kernels` (ghosts,
+One elementary staggered step of `noc-ft` (docs/front_tracking.md) is one pass of
+`ft_advance`'s loop: the interior pieces of `avaflow1d.solvers.kernels` (ghosts,
 reconstruction, predictor, NT contents, corrector) with the margin cells put in
 place between them, then the tracking update (72)-(74) of the two new cells
 around each margin, the vacuum beyond, the exact dry-bed Riemann solution near a
 finite-depth margin while its rarefaction is narrow, and the reset of the margin
-cells' momentum.  `ft_step` takes the pair of substeps of one driver step.
+cells' momentum.  `ft_step` takes the pair of substeps of one driver step and
+`ft_substep` one substep, both through `ft_advance`.
 
 The margins travel as a table ``marg[k, field]`` (`MF_*` fields), sorted by
 position, with ``nm`` rows in use; the tracking options as small integer and float
@@ -25,8 +26,8 @@ same around the third-order interior, ``solver.order = 3``).
 from __future__ import annotations
 
 from .fits import margin_fits
-from .step import ft_step, ft_substep
+from .step import ft_advance, ft_step, ft_substep
 from .table import *  # noqa: F401,F403  (the table's fields and codes are part of the interface)
 from .table import __all__ as _table
 
-__all__ = [*_table, "ft_substep", "ft_step", "margin_fits"]
+__all__ = [*_table, "ft_substep", "ft_step", "ft_advance", "margin_fits"]

@@ -14,10 +14,11 @@ one module per concern:
 - `corrector`: the NT averages of the new cells (`new_contents`) and the corrector
   with the draining limiter, the velocity bound, the resting split, the boundary
   budget and the cut-off (`correct`, `cutoff`);
-- `stepping`: `substep` chains them, `step` takes the pair of substeps of one `Noc`
-  step and closes the open ends; `max_speed`.
+- `stepping`: `advance` chains them over one or two substeps and closes the open
+  ends after a pair; `step` (the pair of one `Noc` step) and `substep` are its
+  Python-level calls; `max_speed`.
 
-`Noc` calls `step` (one dispatch per step); `avaflow1d.solvers.ft_kernels` (noc-ft)
+`Noc` calls `step` (one compiled call per step); `avaflow1d.solvers.ft_kernels` (noc-ft)
 and `avaflow1d.solvers.kernels3` (order 3) call the pieces, and the numpy-level
 functions of `avaflow1d.solvers.reconstruct` call `reconstruct`.  There is no second
 copy.  `IOPT_WET_DRY` switches on the wet/dry treatment of a captured front
@@ -43,8 +44,8 @@ from .layout import _FREE, _INFLOW, _OUTFLOW, _WALL
 from .pointwise import _friction, _held, _minmod2, _velocity
 from .predictor import _choose_beta, predict
 from .reconstruction import _positive, _weno3_weights, _wet_dry, reconstruct, reconstruct_pair, slopes
-from .stepping import max_speed, step, substep
+from .stepping import advance, max_speed, step, substep
 
 __all__ = ["RECON", "SIDE", "pad", "reconstruct", "reconstruct_pair", "slopes", "predict",
-           "new_contents", "correct", "substep", "no_entry", "step", "max_speed", "cutoff",
+           "new_contents", "correct", "substep", "advance", "no_entry", "step", "max_speed", "cutoff",
            "cutoff_new_cells"]

@@ -65,7 +65,7 @@ def pad(h, m, parity, iopt, fopt):
         _open_ghosts(hp, mp, n + 1, n + 2, n + 3, h_dry)
     return hp, mp
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _open_ghosts(hp, mp, edge, g0, g1, h_dry):
     """Ghosts g0, g1 of an open end next to the boundary cell `edge`.
 
@@ -78,7 +78,7 @@ def _open_ghosts(hp, mp, edge, g0, g1, h_dry):
         hp[g] = max(hp[g], 0.0)
         mp[g] = hp[g] * u
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _mirror_slopes(dh, dm, ch, cm, ghost, image, centred):
     """Slopes of a wall ghost from those of its mirror image (h even, m odd).
 
@@ -93,7 +93,7 @@ def _mirror_slopes(dh, dm, ch, cm, ghost, image, centred):
         dh[centred] = 0.0
         cm[centred] = 0.0
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _wall_value(a, b):
     """h at a wall from the average a of the cell centred on it and b of its neighbour.
 

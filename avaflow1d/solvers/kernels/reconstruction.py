@@ -9,7 +9,7 @@ from numba import njit
 from .pointwise import _minmod2, _velocity
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _weno3_weights(a, b, eps):
     """Nonlinear weights (left, right, centre) of the central WENO quadratic, and their sum.
 
@@ -101,7 +101,7 @@ def slopes(w, kind, eps):
     reconstruct(w, kind, eps, d, c)
     return d
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _positive(h, d, c, quadratic):
     """True if R(y) = h - c/12 + d y + c y^2 is >= 0 on the whole cell |y| <= 1/2."""
     if not quadratic:

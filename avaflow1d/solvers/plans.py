@@ -1,0 +1,57 @@
+"""Compile plans of the backends: which kernels a first run compiles in its own process and
+which a second process compiles at the same time (`avaflow1d.compiling.prebuild`).
+
+The argument codes are the types the compiled step passes to each kernel
+(`avaflow1d.compiling.Plan`); tests/test_startup.py compares them with a run's
+compiles, so a kernel whose arguments change fails there, not silently slow.
+The pieces are split so that both processes take about as long: the corrector
+(and noc-ft's margin update) in the worker, the rest here.
+"""
+
+from __future__ import annotations
+
+from ..compiling import Plan
+
+__all__ = ["NOC", "NOC_FT"]
+
+_K = "avaflow1d.solvers.kernels."
+_F = "avaflow1d.solvers.ft_kernels."
+
+_NOC_HERE = (
+    (_K + "boundaries", "pad", "f1 f1 i i1 f1"),
+    (_K + "reconstruction", "reconstruct_pair", "f1 f1 i f f1 f1 f1 f1"),
+    (_K + "reconstruction", "reconstruct", "f1 i f f1 f1"),
+    (_K + "corrector", "new_contents", "f1 f1 f1 f1 i i"),
+    (_K + "boundaries", "no_entry", "f1 f1 f1 f f i1 f1"),
+    (_K + "corrector", "cutoff", "f1 f1 i i f"),
+    (_K + "predictor", "predict", "f1 f1 f1 f1 f1 f1 b f1 b i f3 i1 f1 f"),
+)
+_CORRECT = (_K + "corrector", "correct", "f1 f1 f1 f1 f1 b f1 f1 f1 f1 f1 i f3 i1 f1 f")
+
+#: `noc` at order 2.
+NOC = Plan(
+    probe=(_K + "stepping", "max_speed", "f1 f1 f3 b f"),
+    here=_NOC_HERE,
+    worker=(_CORRECT,),
+)
+
+#: `noc-ft` at order 2 (the noc pieces load from the cache after a noc run).
+NOC_FT = Plan(
+    probe=(_F + "step", "_midstep_speed", "f1 f1 f2 i f3 i1 f1"),
+    here=_NOC_HERE + (
+        # margin_fits first: the worker's _finish calls _fits and finds it in the cache.
+        (_F + "step", "_frame", "f1 f1 i f2 i i1 f1 i1 f1"),
+        (_F + "fits", "margin_fits", "f1 f1 i f2 i i1 f1 f1"),
+        (_F + "finish", "_overwrite_fan", "f1 f1 i f2 f i f f"),
+        (_F + "slopes", "_margin_slopes", "f1 f1 f1 f1 f1 f1 b f1 i1 i i i1 f f b1"),
+        (_F + "finish", "_margin_contents", "f1 f1 f1 f1 f1 f1 f1 i i i i1"),
+        (_F + "finish", "_node_fluxes", "f1 i f1 f1 f1 f"),
+        (_F + "finish", "_held_nodes", "f1 i f1 f1 f1 i"),
+        (_F + "finish", "_held_inner", "f1 b1"),
+    ),
+    worker=(
+        (_F + "finish", "_finish",
+         "f1 i f2 f1 f1 f1 f1 f1 f1 f1 f1 f1 f1 f1 f1 f1 b i f f f3 f f i1 f1 f1 b b b f f f f b1 b b"),
+        _CORRECT,
+    ),
+)
