@@ -244,7 +244,9 @@ def _argtypes(codes):
 
 def _compile(entries):
     for module, name, codes in entries:
-        getattr(importlib.import_module(module), name).compile(_argtypes(codes))
+        kernel = getattr(importlib.import_module(module), name)
+        if hasattr(kernel, "compile"):     # a plain function under NUMBA_DISABLE_JIT=1
+            kernel.compile(_argtypes(codes))
 
 
 def _cores():

@@ -258,13 +258,13 @@ def _cold_compiles(runs, cache, worker):
 @pytest.mark.parametrize("runs, expected", [
     ([["noc", []], ["noc-ft", []]], {"advance", "ft_advance"}),
     ([[None, _ORDER3 + ["solver.reconstruction=weno3"]], [None, _ORDER3 + ["solver.reconstruction=central3"]]],
-     {"step", "cweno3"}),
+     {"advance", "cweno3"}),
 ], ids=["noc then noc-ft", "order 3: weno3 then central3 (and a wall)"])
 def test_each_kernel_compiles_once(runs, expected, tmp_path):
     """From an empty cache, the runs compile every kernel once, with no literal arguments."""
     compiled = _cold_compiles(runs, tmp_path, worker=False)
-    names = [name for _, name, _ in compiled]
-    assert expected <= set(names)
+    names = [(module, name) for module, name, _ in compiled]
+    assert expected <= {name for _, name in names}
     assert sorted(names) == sorted(set(names)), names   # none twice
     literal = [(name, args) for _, name, args in compiled if any("Literal" in a for a in args)]
     assert literal == []

@@ -21,7 +21,7 @@ from .fits import _mg
 from .step import _frame, _midstep_speed, _scalars
 from .table import _FLAGS, MF_SIGMA, OK, REJECT
 
-__all__ = ["ft_substep3", "ft_step3"]
+__all__ = ["ft_substep3", "ft_step3", "ft_advance3"]
 
 
 @njit(cache=True)
@@ -109,59 +109,6 @@ def _keep_positive(rc, i, hb, mb, h_dry):
 
 
 @njit(cache=True)
-def ft_substep3(h, m, parity, rest, has_rest, marg, nm, t, coef, coef3, iopt, fopt, fto, ftf, dt):
-    """One elementary third-order noc-ft step; arguments and results as
-    `ft_kernels.ft_substep`, with ``coef3``, ``iopt``, ``fopt`` those of `kernels3`."""
-    dx, h_dry, lam_cfl, has_resist, has_u2, switching, W, x_min = _scalars(iopt, fopt, ftf)
-    status, L, x0, hp, mp, P, d, other, mf = _frame(h, m, parity, marg, nm, iopt, fopt, fto, ftf)
-    if status != OK:
-        return status, h, m, rest, has_rest, 0.0, 0.0, marg.copy(), 0.0
-    hh = hp[1:L + 1]
-    mm = mp[1:L + 1]
-    rc = K3.reconstruct(hp, mp, parity, rest, has_rest, iopt, fopt)
-    _margin_quadratics(rc, hh, mm, mf, other, nm, h_dry, rest, has_rest)
-    beta, pv = K3.predict(rc, parity, coef3, iopt, fopt, dt)
-    for k in range(nm):        # fluxes at margin cells come from the tracking update only
-        for i in (P[k], P[k] + int(marg[k, MF_SIGMA])):
-            if 0 <= i < L:
-                for j in range(3):
-                    pv[j, 0, i] = 0.0
-                    pv[j, 1, i] = 0.0
-    first = 0 if parity == 0 else 1
-    count = L - 1 if parity == 0 else L - 3
-    content, m_content = K3.new_contents(rc, first, count)
-    # The slopes c1 give the half contents h/2 -+ c1/8 that the tracking update uses.
-    dh = rc[0, 1].copy()
-    dm = rc[1, 1].copy()
-    _margin_contents(content, m_content, hh, mm, dh, dm, mf, nm, parity, count, fto)
-    h_new, m_new, fh, rest_new, any_rest, left, right = K3.correct(
-        rc, beta, pv, content, m_content, parity, coef3, iopt, fopt, dt)
-    hs = pv[1, 0].copy()
-    ms = pv[1, 1].copy()
-    held = _held_nodes(mf, nm, mm, ms, m_new, parity)
-    if held.any():
-        # The corrector again with no momentum at those nodes (docs/rest.md, section 3).
-        pv2 = pv.copy()
-        for i in _held_inner(mf, held):
-            pv2[:, 1, i] = 0.0
-        h2, m2, fh2, r2, a2, l2, g2 = K3.correct(
-            rc, beta, pv2, content, m_content, parity, coef3, iopt, fopt, dt)
-        conv2, press2 = _simpson_node_fluxes(mf, nm, pv2, fh2, h_dry)
-        status, h3, m3, r3, a3, marg3, sp3, ok = _finish(
-            mf, nm, marg, hh, mm, dh, dm, beta, hs, pv2[1, 1].copy(), fh2, conv2, press2, h2, m2, r2,
-            a2, parity, dt, t, coef, x0, dx, fto, ftf, rest, has_rest, has_resist, has_u2, h_dry,
-            lam_cfl, x_min, W, held, _FLAGS[1], switching)
-        if status == OK and ok:
-            return OK, h3, m3, r3, a3, l2, g2, marg3, 0.0
-    conv, press = _simpson_node_fluxes(mf, nm, pv, fh, h_dry)
-    status, h_new, m_new, rest_new, any_rest, marg_new, speed, ok = _finish(
-        mf, nm, marg, hh, mm, dh, dm, beta, hs, ms, fh, conv, press, h_new, m_new, rest_new,
-        any_rest, parity, dt, t, coef, x0, dx, fto, ftf, rest, has_rest, has_resist, has_u2, h_dry,
-        lam_cfl, x_min, W, held, _FLAGS[0], switching)
-    return status, h_new, m_new, rest_new, any_rest, left, right, marg_new, speed
-
-
-@njit(cache=True)
 def _simpson_node_fluxes(mf, nm, pv, fh, h_dry):
     """conv (m u) and press (h^2/2) at each margin's inner node: Simpson in time over the
     predicted values, the convective part scaled as the draining limiter scaled fh."""
@@ -185,24 +132,95 @@ def _simpson_node_fluxes(mf, nm, pv, fh, h_dry):
     return conv, press
 
 
-@njit(cache=True)
+def ft_substep3(h, m, parity, rest, has_rest, marg, nm, t, coef, coef3, iopt, fopt, fto, ftf, dt):
+    """One elementary third-order noc-ft step; arguments and results as
+    `ft_kernels.ft_substep`, with ``coef3``, ``iopt``, ``fopt`` those of `kernels3`.
+    A Python call of `ft_advance3`."""
+    st, h, m, rest, any_rest, left, right, marg, speed, done = ft_advance3(
+        h, m, parity, 1, rest, has_rest, marg, nm, t, coef, coef, coef3, coef3, iopt, fopt, fto, ftf,
+        dt)
+    return st, h, m, rest, any_rest, left, right, marg, speed
+
+
 def ft_step3(h, m, rest, has_rest, marg, nm, t, coef0, coef1, c30, c31, iopt, fopt, fto, ftf, dt):
-    """The pair of third-order substeps of one noc-ft step (as `ft_kernels.ft_step`)."""
-    half = 0.5 * dt
-    left = right = 0.0
-    for sub in range(2):
-        first = sub == 0
-        st, h1, m1, r1, a1, l1, g1, mg1, sp = ft_substep3(
-            h, m, np.int64(sub), rest, has_rest, marg, nm, t + sub * half, coef0 if first else coef1,
-            c30 if first else c31, iopt, fopt, fto, ftf, half)
-        if st != OK:
-            return st, h, m, rest, has_rest, left, right, marg, sp, sub
-        h, m, rest, has_rest, marg = h1, m1, r1, a1, mg1
-        left += l1
-        right += g1
-        if first:
-            speed = _midstep_speed(h, m, marg, nm, coef1, iopt, fopt)
-            if half * speed / fopt[K.FOPT_DX] > fopt[K.FOPT_CFL_LIMIT]:
-                return REJECT, h, m, rest, has_rest, left, right, marg, speed, 1
-    left, right = K.no_entry(h, m, rest, left, right, iopt, fopt)
-    return OK, h, m, rest, has_rest, left, right, marg, 0.0, 2
+    """The pair of third-order substeps of one noc-ft step (as `ft_kernels.ft_step`).
+    A Python call of `ft_advance3`."""
+    return ft_advance3(h, m, 0, 2, rest, has_rest, marg, nm, t, coef0, coef1, c30, c31, iopt, fopt,
+                       fto, ftf, 0.5 * dt)
+
+
+@njit(cache=True)
+def ft_advance3(h, m, parity, count, rest, has_rest, marg, nm, t, coef0, coef1, c30, c31, iopt, fopt,
+                fto, ftf, dt):
+    """`count` third-order noc-ft substeps of length dt from parity `parity`; arguments
+    and results as `ft_kernels.ft_advance`, with c30, c31 the `kernels3` coefficients
+    of the parity-0 and parity-1 cells."""
+    dx, h_dry, lam_cfl, has_resist, has_u2, switching, W, x_min = _scalars(iopt, fopt, ftf)
+    left, right = 0.0, 0.0
+    for done in range(count):
+        coef = coef0 if parity == 0 else coef1
+        coef3 = c30 if parity == 0 else c31
+        if done > 0:
+            speed = _midstep_speed(h, m, marg, nm, coef, iopt, fopt)
+            if dt * speed / dx > lam_cfl:
+                return REJECT, h, m, rest, has_rest, left, right, marg, speed, done
+        status, L, x0, hp, mp, P, d, other, mf = _frame(h, m, parity, marg, nm, iopt, fopt, fto,
+                                                        ftf)
+        if status != OK:
+            return status, h, m, rest, has_rest, left, right, marg.copy(), 0.0, done
+        hh = hp[1:L + 1]
+        mm = mp[1:L + 1]
+        rc = K3.reconstruct(hp, mp, parity, rest, has_rest, iopt, fopt)
+        _margin_quadratics(rc, hh, mm, mf, other, nm, h_dry, rest, has_rest)
+        beta, pv = K3.predict(rc, parity, coef3, iopt, fopt, dt)
+        for k in range(nm):        # fluxes at margin cells come from the tracking update only
+            for i in (P[k], P[k] + int(marg[k, MF_SIGMA])):
+                if 0 <= i < L:
+                    for j in range(3):
+                        pv[j, 0, i] = 0.0
+                        pv[j, 1, i] = 0.0
+        first = 0 if parity == 0 else 1
+        n_new = L - 1 if parity == 0 else L - 3
+        content, m_content = K3.new_contents(rc, first, n_new)
+        # The slopes c1 give the half contents h/2 -+ c1/8 that the tracking update uses.
+        dh = rc[0, 1].copy()
+        dm = rc[1, 1].copy()
+        _margin_contents(content, m_content, hh, mm, dh, dm, mf, nm, parity, n_new, fto)
+        h_new, m_new, fh, rest_new, any_rest, l, g = K3.correct(
+            rc, beta, pv, content, m_content, parity, coef3, iopt, fopt, dt)
+        hs = pv[1, 0].copy()
+        ms = pv[1, 1].copy()
+        held = _held_nodes(mf, nm, mm, ms, m_new, parity)
+        taken = False
+        if held.any():
+            # The corrector again with no momentum at those nodes (docs/rest.md, section 3).
+            pv2 = pv.copy()
+            for i in _held_inner(mf, held):
+                pv2[:, 1, i] = 0.0
+            h2, m2, fh2, r2, a2, l2, g2 = K3.correct(
+                rc, beta, pv2, content, m_content, parity, coef3, iopt, fopt, dt)
+            conv2, press2 = _simpson_node_fluxes(mf, nm, pv2, fh2, h_dry)
+            status, h3, m3, r3, a3, marg3, sp3, ok = _finish(
+                mf, nm, marg, hh, mm, dh, dm, beta, hs, pv2[1, 1].copy(), fh2, conv2, press2, h2, m2,
+                r2, a2, parity, dt, t, coef, x0, dx, fto, ftf, rest, has_rest, has_resist, has_u2,
+                h_dry, lam_cfl, x_min, W, held, _FLAGS[1], switching)
+            if status == OK and ok:
+                h_new, m_new, rest_new, any_rest, marg_new, l, g = h3, m3, r3, a3, marg3, l2, g2
+                taken = True
+        if not taken:
+            conv, press = _simpson_node_fluxes(mf, nm, pv, fh, h_dry)
+            status, h_new, m_new, rest_new, any_rest, marg_new, speed, ok = _finish(
+                mf, nm, marg, hh, mm, dh, dm, beta, hs, ms, fh, conv, press, h_new, m_new, rest_new,
+                any_rest, parity, dt, t, coef, x0, dx, fto, ftf, rest, has_rest, has_resist, has_u2,
+                h_dry, lam_cfl, x_min, W, held, _FLAGS[0], switching)
+            if status != OK:
+                return status, h, m, rest, has_rest, left, right, marg.copy(), speed, done
+        h, m, rest, has_rest, marg = h_new, m_new, rest_new, any_rest, marg_new
+        left += l
+        right += g
+        t += dt
+        parity = 1 - parity
+    if count == 2:
+        # An open end lets material leave, never enter (docs/numerics.md, "Boundaries").
+        left, right = K.no_entry(h, m, rest, left, right, iopt, fopt)
+    return OK, h, m, rest, has_rest, left, right, marg, 0.0, count

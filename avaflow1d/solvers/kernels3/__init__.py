@@ -15,7 +15,8 @@ second-order ingredient replaced by a third-order one (docs/third_order.md):
   threshold on the whole momentum update, the velocity bound, the resting split,
   the boundary budget and the cut-off.
 
-`substep` chains them; `step` takes the pair of substeps of one `Noc` step.  Ghost
+`advance` chains them over one or two substeps; `substep` and `step` (the pair of
+one `Noc` step) are its Python calls.  Ghost
 cells, the choice of K per cell, the cut-off and the largest wave speed are the
 functions of `kernels` (`pad`, `cutoff_new_cells`, `max_speed`), called, not copied.
 
@@ -30,7 +31,7 @@ from .setup import (
     BETA_ACT, BETA_PASS, C, C_X, C_XX, DRIVE, EPS_REL, FIELDS, FOPT_EPS, FOPT_SIZE, FOPT_SWITCH,
     IOPT_LINEAR, IOPT_SIZE, L, R, RESIST, RESIST_U2, SETS, SWITCH, coefficients, options,
 )
-from .stepping import step, substep
+from .stepping import advance, step, substep
 
 __all__ = ["options", "coefficients", "reconstruct", "cweno3", "predict", "new_contents",
-           "correct", "substep", "step", "half_contents", "point_value", "quadratic_minimum"]
+           "correct", "substep", "step", "advance", "half_contents", "point_value", "quadratic_minimum"]
