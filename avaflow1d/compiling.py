@@ -23,6 +23,7 @@ import os
 import sys
 import threading
 import time
+import types
 from typing import NamedTuple
 
 __all__ = ["CompileClock", "ESTIMATE_S", "Plan", "announce", "prebuild", "with_stack_room"]
@@ -33,9 +34,10 @@ __all__ = ["CompileClock", "ESTIMATE_S", "Plan", "announce", "prebuild", "with_s
 ESTIMATE_S = 8
 
 
-#: Slots of the frame `with_stack_room` calls from: 8 bytes each, so that with
-#: CPython's 1000 slots of head room the frame asks for just over 256 KiB and
-#: gets a 512 KiB chunk of the frame stack, about 270 KB of it free above it.
+#: Slots of the evaluation stack of the frame `with_stack_room` calls from: 8
+#: bytes each, so that with CPython's 1000 slots of head room the frame asks for
+#: just over 256 KiB and gets a 512 KiB chunk of the frame stack, about 270 KB
+#: of it free above it.
 _ROOM_SLOTS = 31_800
 
 
@@ -50,26 +52,26 @@ def with_stack_room(fn, /, *args, **kwargs):
     of system time on top of the compile itself.  A frame as large as this
     one's makes the interpreter give it a chunk of its own with about 270 KB
     free above it, more than the compiler's deepest stack needs, so no chunk
-    boundary lies inside the compile.  The frame costs one allocation and about
-    0.1 ms per call; it changes nothing else.
+    boundary lies inside the compile.  The frame costs one mapping of 512 KiB
+    per call (its stack slots are never touched); it changes nothing else.
     """
     return _roomy_caller()(fn, args, kwargs)
 
 
+def _call(fn, args, kwargs):
+    return fn(*args, **kwargs)
+
+
 @functools.cache
 def _roomy_caller():
-    """The caller of `with_stack_room`: its local names make its frame large; they are never bound.
+    """`_call` with an evaluation stack of `_ROOM_SLOTS` slots.
 
-    The source is a constant of this module (no outside input); it is compiled
-    because Python has no other way to declare 31,800 local variables.
+    A frame's size is its locals plus its code's declared stack depth; a deeper
+    declared stack than the code uses is only unused room
+    (``CodeType.replace``, a public API; nothing is compiled or executed).
     """
-    names = ", ".join(f"_{i}" for i in range(_ROOM_SLOTS))
-    source = ("def call(fn, args, kwargs):\n"
-              f"    if False:\n        {names} = None\n"
-              "    return fn(*args, **kwargs)\n")
-    namespace = {}
-    exec(compile(source, __name__, "exec"), namespace)   # noqa: S102 -- constant source
-    return namespace["call"]
+    code = _call.__code__.replace(co_stacksize=_ROOM_SLOTS)
+    return types.FunctionType(code, _call.__globals__, "call")
 
 
 def announce(estimate, stream=None):
@@ -235,10 +237,10 @@ def prebuild(plan, clock):
 
 def _argtypes(codes):
     """The numba argument types of a `Plan` entry's codes."""
-    from numba import types
+    from numba import types as nb
 
-    scalar = {"f": types.float64, "i": types.int64, "b": types.boolean}
-    return tuple(types.Array(scalar[c[0]], int(c[1:]), "C") if len(c) > 1 else scalar[c[0]]
+    scalar = {"f": nb.float64, "i": nb.int64, "b": nb.boolean}
+    return tuple(nb.Array(scalar[c[0]], int(c[1:]), "C") if len(c) > 1 else scalar[c[0]]
                  for c in codes.split())
 
 
