@@ -230,8 +230,11 @@ def prebuild(plan, clock):
         try:
             worker.wait(timeout=_WORKER_TIMEOUT)
         except subprocess.TimeoutExpired:
-            worker.kill()
-            worker.wait()
+            pass
+        finally:
+            if worker.poll() is None:    # timed out, or interrupted: never leave it running
+                worker.kill()
+                worker.wait()
         clock.seconds += time.perf_counter() - start
 
 

@@ -279,6 +279,74 @@ def test_each_kernel_compiles_once(runs, expected, tmp_path):
                 assert (module, name, tuple(str(t) for t in _argtypes(codes))) in done, (name, codes)
 
 
+class _Clock:
+    def __init__(self):
+        self.compiles = 0
+        self.seconds = 0.0
+
+
+@pytest.mark.parametrize("cold, setting, cores, started", [
+    (False, None, 2, False), (True, None, 2, True), (True, "0", 2, False), (True, None, 1, False)],
+    ids=["warm", "cold", "cold, worker off", "cold, one core"])
+def test_prebuild_starts_a_worker_only_for_a_cold_cache(monkeypatch, cold, setting, cores, started):
+    from avaflow1d import compiling
+
+    clock, compiled, workers = _Clock(), [], []
+
+    def fake_compile(entries):
+        compiled.append([name for _, name, _ in entries])
+        if cold and len(compiled) == 1:
+            clock.compiles += 1          # the probe had to be compiled
+
+    def fake_worker(entries):
+        workers.append([name for _, name, _ in entries])
+        return subprocess.Popen([sys.executable, "-c", "pass"])
+
+    monkeypatch.setattr(compiling, "_compile", fake_compile)
+    monkeypatch.setattr(compiling, "_start_worker", fake_worker)
+    monkeypatch.setattr(compiling, "_cores", lambda: cores)
+    if setting is None:
+        monkeypatch.delenv(compiling.WORKER_VARIABLE, raising=False)
+    else:
+        monkeypatch.setenv(compiling.WORKER_VARIABLE, setting)
+    plan = compiling.Plan(("m", "probe", "f"), (("m", "here", "f1"),), (("m", "there", "f1 i"),))
+    compiling.prebuild(plan, clock)
+    assert compiled == ([["probe"], ["here"]] if started else [["probe"]])
+    assert workers == ([["there"]] if started else [])
+
+
+def test_a_hung_worker_is_killed_and_its_wait_counts_as_compiling(monkeypatch):
+    from avaflow1d import compiling
+
+    clock, hung = _Clock(), []
+
+    def fake_compile(entries):
+        clock.compiles += 1
+
+    def fake_worker(entries):
+        hung.append(subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"]))
+        return hung[-1]
+
+    monkeypatch.setattr(compiling, "_compile", fake_compile)
+    monkeypatch.setattr(compiling, "_start_worker", fake_worker)
+    monkeypatch.setattr(compiling, "_cores", lambda: 2)
+    monkeypatch.setattr(compiling, "_WORKER_TIMEOUT", 0.5)
+    monkeypatch.delenv(compiling.WORKER_VARIABLE, raising=False)
+    compiling.prebuild(compiling.Plan(("m", "p", "f"), (), (("m", "w", "f"),)), clock)
+    assert hung[0].poll() is not None                 # not left running
+    assert 0.5 <= clock.seconds < 30
+
+
+def test_the_compile_argument_codes():
+    from numba import types
+
+    from avaflow1d.compiling import _argtypes
+
+    assert _argtypes("f1 i2 b1 f i b") == (types.Array(types.float64, 1, "C"), types.Array(types.int64, 2, "C"),
+                                           types.Array(types.boolean, 1, "C"), types.float64, types.int64,
+                                           types.boolean)
+
+
 @pytest.mark.slow
 def test_a_cold_run_compiles_on_two_cores(tmp_path):
     """With an empty cache, the worker's kernels come from the cache, and the results are the serial run's."""
