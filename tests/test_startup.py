@@ -257,9 +257,10 @@ def _cold_compiles(runs, cache, worker):
 @pytest.mark.slow
 @pytest.mark.parametrize("runs, expected", [
     ([["noc", []], ["noc-ft", []]], {"advance", "ft_advance"}),
-    ([[None, _ORDER3 + ["solver.reconstruction=weno3"]], [None, _ORDER3 + ["solver.reconstruction=central3"]]],
-     {"advance", "cweno3"}),
-], ids=["noc then noc-ft", "order 3: weno3 then central3 (and a wall)"])
+    ([[None, _ORDER3 + ["solver.reconstruction=weno3"]], [None, _ORDER3 + ["solver.reconstruction=central3"]],
+      ["noc-ft", ["solver.order=3", "solver.reconstruction=weno3"]]],
+     {"advance", "cweno3", "ft_advance3", "_one_sided"}),
+], ids=["noc then noc-ft", "order 3: weno3 then central3 (and a wall), then noc-ft"])
 def test_each_kernel_compiles_once(runs, expected, tmp_path):
     """From an empty cache, the runs compile every kernel once, with no literal arguments."""
     compiled = _cold_compiles(runs, tmp_path, worker=False)

@@ -46,6 +46,8 @@ def _margin_quadratics(rc, hh, mm, mf, other, nm, h_dry, rest, has_rest):
     empty cell beyond, and the one-sided quadratics of the cells next to them, kept
     >= 0 in h (scaled about the average, as the interior's) with u tied to h there."""
     L = rc.shape[2]
+    # The fields as int64 values, not literals (each literal would be a compilation).
+    h_field, m_field = np.int64(0), np.int64(1)
     for k in range(nm):
         mg = _mg(mf, k)
         s, P = mg.sigma, mg.P
@@ -68,8 +70,8 @@ def _margin_quadratics(rc, hh, mm, mf, other, nm, h_dry, rest, has_rest):
         resting1 = has_rest and 0 <= i1 - 1 < len(rest) and not np.isnan(rest[i1 - 1])
         resting2 = has_rest and 0 <= i2 - 1 < len(rest) and not np.isnan(rest[i2 - 1])
         if not resting1:
-            _one_sided(rc, 0, i1, float(s), hh[i1], w2h, w3h, room)
-            _one_sided(rc, 1, i1, float(s), mm[i1], w2m, w3m, room)
+            _one_sided(rc, h_field, i1, float(s), hh[i1], w2h, w3h, room)
+            _one_sided(rc, m_field, i1, float(s), mm[i1], w2m, w3m, room)
         if room >= 2 and s * (i2 - other[k]) > 1 and not resting2:
             # The next cell's own stencil (i3, i2, i1) is smooth, but the smoothness
             # switch of the WENO weights also reads the second difference at i1, which
