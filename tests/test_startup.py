@@ -269,15 +269,14 @@ def test_each_kernel_compiles_once(runs, expected, tmp_path):
     assert sorted(names) == sorted(set(names)), names   # none twice
     literal = [(name, args) for _, name, args in compiled if any("Literal" in a for a in args)]
     assert literal == []
-    if runs[0][0] == "noc":
-        # The compile plans name exactly the kernels and argument types the runs compile.
-        from avaflow1d.compiling import _argtypes
-        from avaflow1d.solvers.plans import NOC, NOC_FT
+    # The compile plans name exactly the kernels and argument types the runs compile.
+    from avaflow1d.compiling import _argtypes
+    from avaflow1d.solvers import plans
 
-        done = set(compiled)
-        for plan in (NOC, NOC_FT):
-            for module, name, codes in (plan.probe, *plan.here, *plan.worker):
-                assert (module, name, tuple(str(t) for t in _argtypes(codes))) in done, (name, codes)
+    done = set(compiled)
+    for plan in (plans.NOC, plans.NOC_FT) if runs[0][0] == "noc" else (plans.NOC3, plans.NOC_FT3):
+        for module, name, codes in (plan.probe, *plan.here, *plan.worker):
+            assert (module, name, tuple(str(t) for t in _argtypes(codes))) in done, (name, codes)
 
 
 class _Clock:

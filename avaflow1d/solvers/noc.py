@@ -249,9 +249,9 @@ class Noc(Backend):
         return 2
 
     def compile_plan(self):
-        from .plans import NOC
+        from .plans import NOC, NOC3
 
-        return NOC if self._k3 is None else None
+        return NOC if self._k3 is None else NOC3
 
     def max_step(self, state):
         return 2.0 * self.problem.cfl * self.dx / max(self._max_speed(state), 1e-300)

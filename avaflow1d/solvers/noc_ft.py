@@ -285,9 +285,9 @@ class NocFt(Noc):
                 raise SimulationFailed(f"a margin position is not finite at t = {t:.6g}", time=t)
 
     def compile_plan(self):
-        from .plans import NOC_FT
+        from .plans import NOC_FT, NOC_FT3
 
-        return NOC_FT if self._k3 is None else None
+        return NOC_FT if self._k3 is None else NOC_FT3
 
     # -- the step --------------------------------------------------------------------
     def step(self, state, dt):

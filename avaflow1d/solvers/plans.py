@@ -12,10 +12,11 @@ from __future__ import annotations
 
 from ..compiling import Plan
 
-__all__ = ["NOC", "NOC_FT"]
+__all__ = ["NOC", "NOC_FT", "NOC3", "NOC_FT3"]
 
 _K = "avaflow1d.solvers.kernels."
 _F = "avaflow1d.solvers.ft_kernels."
+_K3 = "avaflow1d.solvers.kernels3."
 
 _NOC_HERE = (
     (_K + "boundaries", "pad", "f1 f1 i i1 f1"),
@@ -27,6 +28,8 @@ _NOC_HERE = (
     (_K + "predictor", "predict", "f1 f1 f1 f1 f1 f1 b f1 b i f3 i1 f1 f"),
 )
 _CORRECT = (_K + "corrector", "correct", "f1 f1 f1 f1 f1 b f1 f1 f1 f1 f1 i f3 i1 f1 f")
+_FINISH = (_F + "finish", "_finish",
+           "f1 i f2 f1 f1 f1 f1 f1 f1 f1 f1 f1 f1 f1 f1 f1 b i f f f3 f f i1 f1 f1 b b b f f f f b1 b b")
 
 #: `noc` at order 2.
 NOC = Plan(
@@ -49,9 +52,39 @@ NOC_FT = Plan(
         (_F + "finish", "_held_nodes", "f1 i f1 f1 f1 i"),
         (_F + "finish", "_held_inner", "f1 b1"),
     ),
-    worker=(
-        (_F + "finish", "_finish",
-         "f1 i f2 f1 f1 f1 f1 f1 f1 f1 f1 f1 f1 f1 f1 f1 b i f f f3 f f i1 f1 f1 b b b f f f f b1 b b"),
-        _CORRECT,
+    worker=(_FINISH, _CORRECT),
+)
+
+_NOC3_HERE = (
+    (_K + "boundaries", "pad", "f1 f1 i i1 f1"),
+    (_K3 + "reconstruction", "reconstruct", "f1 f1 i f1 b i1 f1"),
+    (_K3 + "predictor", "predict", "f3 i f3 i1 f1 f"),
+    (_K + "boundaries", "no_entry", "f1 f1 f1 f f i1 f1"),
+    (_K + "corrector", "cutoff", "f1 f1 i i f"),
+    (_K + "stepping", "max_speed", "f1 f1 f3 b f"),
+)
+_CORRECT3 = (_K3 + "corrector", "correct", "f3 f1 f3 f1 f1 i f3 i1 f1 f")
+
+#: `noc` at order 3 (the probe is a third-order kernel: an order-2 cache says nothing).
+NOC3 = Plan(
+    probe=(_K3 + "corrector", "new_contents", "f3 i i"),
+    here=_NOC3_HERE,
+    worker=(_CORRECT3,),
+)
+
+#: `noc-ft` at order 3.
+NOC_FT3 = Plan(
+    probe=(_F + "order3", "_simpson_node_fluxes", "f1 i f3 f1 f"),
+    here=_NOC3_HERE + (
+        (_K3 + "corrector", "new_contents", "f3 i i"),
+        (_F + "step", "_frame", "f1 f1 i f2 i i1 f1 i1 f1"),
+        (_F + "fits", "margin_fits", "f1 f1 i f2 i i1 f1 f1"),
+        (_F + "finish", "_overwrite_fan", "f1 f1 i f2 f i f f"),
+        (_F + "order3", "_margin_quadratics", "f3 f1 f1 f1 i1 i f f1 b"),
+        (_F + "finish", "_margin_contents", "f1 f1 f1 f1 f1 f1 f1 i i i i1"),
+        (_F + "finish", "_held_nodes", "f1 i f1 f1 f1 i"),
+        (_F + "finish", "_held_inner", "f1 b1"),
+        (_F + "step", "_midstep_speed", "f1 f1 f2 i f3 i1 f1"),
     ),
+    worker=(_FINISH, _CORRECT3),
 )
