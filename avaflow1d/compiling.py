@@ -216,26 +216,21 @@ def prebuild(plan, clock):
     if clock.compiles == before or os.environ.get(WORKER_VARIABLE, "1") == "0" or _cores() < 2:
         return
     worker = _start_worker(plan.worker)
+    if worker is None:
+        return                           # no second process: the run compiles as it goes
+    import subprocess
+
     try:
         _compile(plan.here)
-    except BaseException:
-        if worker is not None:
+        start = time.perf_counter()
+        worker.wait(timeout=_WORKER_TIMEOUT)
+    except subprocess.TimeoutExpired:
+        pass
+    finally:
+        if worker.poll() is None:        # timed out, or interrupted: never leave it running
             worker.kill()
             worker.wait()
-        raise
-    if worker is not None:
-        import subprocess
-
-        start = time.perf_counter()
-        try:
-            worker.wait(timeout=_WORKER_TIMEOUT)
-        except subprocess.TimeoutExpired:
-            pass
-        finally:
-            if worker.poll() is None:    # timed out, or interrupted: never leave it running
-                worker.kill()
-                worker.wait()
-        clock.seconds += time.perf_counter() - start
+    clock.seconds += time.perf_counter() - start
 
 
 def _argtypes(codes):

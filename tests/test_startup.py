@@ -350,7 +350,9 @@ def test_the_compile_argument_codes():
 @pytest.mark.slow
 def test_a_cold_run_compiles_on_two_cores(tmp_path):
     """With an empty cache, the worker's kernels come from the cache, and the results are the serial run's."""
-    plan_worker = {("avaflow1d.solvers.kernels.corrector", "correct"), ("avaflow1d.solvers.ft_kernels.finish", "_finish")}
+    from avaflow1d.solvers.plans import NOC, NOC_FT
+
+    plan_worker = {(module, name) for module, name, _ in NOC.worker + NOC_FT.worker}
     compiled = _cold_compiles([["noc", []], ["noc-ft", []]], tmp_path / "cache", worker=True)
     here = {(module, name) for module, name, _ in compiled}
     assert ("avaflow1d.solvers.kernels.stepping", "advance") in here       # linked here
