@@ -1,10 +1,11 @@
-"""Measures of runs: a conservative remap between grids, a shock's position, a run's cell edges."""
+"""Measures of runs: a conservative remap between grids, a shock's position, a run's cell edges,
+a deposit's extent."""
 
 from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["remap", "shock_position", "run_edges"]
+__all__ = ["remap", "shock_position", "run_edges", "extent"]
 
 
 def remap(values, edges_from, edges_to):
@@ -107,3 +108,39 @@ def run_edges(ds):
     x = ds["x"].values
     mid = 0.5 * (x[1:] + x[:-1])
     return np.concatenate([[2 * x[0] - mid[0]], mid, [2 * x[-1] - mid[-1]]])
+
+
+def extent(x, h, threshold):
+    """Outermost positions where h >= threshold: (tail, front), NaN where h < threshold everywhere.
+
+    The same definition for every backend (a captured run, a tracked one, the
+    Lagrangian one on its output grid): h is linear between the centres x, and
+    the extent ends where that line crosses `threshold` beyond the outermost
+    centres with h >= threshold (at the outermost centre when it is the domain's).
+
+    Parameters
+    ----------
+    x : ndarray, shape (n,)
+        Increasing cell centres.
+    h : ndarray, shape (..., n)
+        Thickness; leading axes (time) are kept.
+    threshold : float
+        Thickness that counts as material (a run-out's 1e-3 of the release height).
+
+    Returns
+    -------
+    tail, front : ndarray, shape (...)
+    """
+    x = np.asarray(x, dtype=float)
+    h = np.asarray(h, dtype=float)
+    flat = h.reshape(-1, h.shape[-1])
+    tail = np.full(flat.shape[0], np.nan)
+    front = np.full(flat.shape[0], np.nan)
+    for k, row in enumerate(flat):
+        wet = np.flatnonzero(row >= threshold)
+        if wet.size == 0:
+            continue
+        i, j = wet[-1], wet[0]
+        front[k] = x[i] if i + 1 == x.size else x[i] + (x[i + 1] - x[i]) * (row[i] - threshold) / (row[i] - row[i + 1])
+        tail[k] = x[j] if j == 0 else x[j] - (x[j] - x[j - 1]) * (row[j] - threshold) / (row[j] - row[j - 1])
+    return tail.reshape(h.shape[:-1]), front.reshape(h.shape[:-1])

@@ -200,7 +200,7 @@ def fan_integrals(xi_a, xi_b, xi0, tau, he, ve, beta, acc):
 
 
 @njit(cache=True)
-def tip_momentum(a, b, d, content, u_margin, beta):
+def tip_momentum(a, b, d, content, u_margin, beta, held=False):
     """Outward momentum of a margin cell whose material is a rarefaction tip.
 
     Behind a margin born at finite depth the Riemann invariant u + 2 sqrt(beta h)
@@ -209,6 +209,9 @@ def tip_momentum(a, b, d, content, u_margin, beta):
     q(s) = a s + b s^2 on the wet part [0, d], scaled to hold `content` (an
     integral, h times length), the momentum is
     content u_margin - 2 sqrt(beta) int q^(3/2) (six-point Gauss quadrature).
+    With `held` (friction can hold material at rest there) and u_margin >= 0, u is
+    max(u_margin - 2 sqrt(beta h), 0): the invariant is carried by material that
+    friction decelerates, which it stops but never turns back.
     """
     total = a * d * d / 2.0 + b * d**3 / 3.0
     if not (total > 0.0 and content > 0.0):
@@ -219,6 +222,12 @@ def tip_momentum(a, b, d, content, u_margin, beta):
     w = (0.1713244923791704, 0.3607615730481386, 0.4679139345726910,
          0.4679139345726910, 0.3607615730481386, 0.1713244923791704)
     acc = 0.0
+    if held and u_margin >= 0.0:
+        for k in range(6):
+            s = 0.5 * d * (x[k] + 1.0)
+            q = max(scale * (a * s + b * s * s), 0.0)
+            acc += w[k] * q * min(2.0 * math.sqrt(beta * q), u_margin)
+        return content * u_margin - 0.5 * d * acc
     for k in range(6):
         s = 0.5 * d * (x[k] + 1.0)
         q = max(scale * (a * s + b * s * s), 0.0)

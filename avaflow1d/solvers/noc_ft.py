@@ -87,8 +87,9 @@ class NocFt(Noc):
     description = "NOC staggered scheme with front tracking of every vacuum margin (Tai et al. 2002, sec. 4)"
     OPTIONS = tuple(k for k in Noc.OPTIONS if k.name not in ("vacuum", "h_min")) + (
         Key("near_margin", "choice", "quadratic", "Slope in the cell next to a margin cell: one-sided "
-            "quadratic (second order there), the quadratic anchored at the margin, a one-sided "
-            "difference, the paper's linear WENO, or the interior reconstruction.",
+            "quadratic (second order there; behind a fan, a rarefaction tip, the one-sided "
+            "difference), the quadratic anchored at the margin, a one-sided difference, the "
+            "paper's linear WENO, or the interior reconstruction.",
             choices=("quadratic", "anchored", "linear", "weno2", "interior")),
         Key("margin_momentum", "choice", "extrapolated", "Momentum of a margin cell after each "
             "substep: from the fitted velocity (edge margins) or the Riemann invariant (margins "

@@ -11,7 +11,7 @@ from numba import njit
 
 from .. import kernels as K
 from ..margins import fan_integrals, fan_width, tip_momentum
-from .fits import _acceleration, _fits, _fraction, _interp, _mg
+from .fits import _fits, _fraction, _holds, _interp, _keeps_course, _mg, _motion
 from .table import (_KMODE, _MGF, ESCAPE, FTI_FACE, FTI_MOMENTUM, KIND_EDGE, KIND_FAN, MF_ACC,
                     MF_BETA, MF_HE, MF_KIND, MF_SIGMA, MF_T0, MF_U, MF_VE, MF_X, MF_XI0, OK,
                     REJECT)
@@ -152,6 +152,7 @@ def _finish(mf, nm, marg, hh, mm, dh, dm, beta, hs, ms, fh, conv, press, h_new, 
             oth = (mg.P - parity if s < 0 else mg.P - 1 - parity) - s
             if not (done and r.x == s * mg.xi and 0 <= oth < nn and m_new[oth] == 0.0):
                 confirmed = False
+        stopped = False
         if not done:
             rslope = math.nan
             if marg[k, MF_KIND] == KIND_FAN and math.isfinite(marg[k, MF_T0]) and \
@@ -162,8 +163,7 @@ def _finish(mf, nm, marg, hh, mm, dh, dm, beta, hs, ms, fh, conv, press, h_new, 
                 R, acc = marg[k, MF_VE] + 2.0 * c, marg[k, MF_ACC]
                 v = R + 0.5 * acc * (tau0 + tau1)
             else:
-                acc = _acceleration(mg, coef, x0, dx, has_resist, has_u2)
-                v = mg.u + 0.5 * dt * acc
+                v, acc, stopped = _motion(mg, coef, x0, dx, has_resist, has_u2, dt)
             if abs(v) * dt > lam_cfl * dx:
                 return REJECT, h_new, m_new, rest_out, any_rest, marg_new, abs(v), False
             r = _update(mg, hh, mm, dh, dm, beta, hs, ms, fh, conv, press, parity, dt, v, acc,
@@ -177,7 +177,13 @@ def _finish(mf, nm, marg, hh, mm, dh, dm, beta, hs, ms, fh, conv, press, h_new, 
                 return ESCAPE, h_new, m_new, rest_out, any_rest, marg_new, 0.0, False
         margin_new[k] = r.margin_new
         marg_new[k, MF_X] = r.x
-        marg_new[k, MF_U] = r.u
+        marg_new[k, MF_U] = 0.0 if stopped else r.u
+        if stopped and marg[k, MF_KIND] == KIND_FAN:
+            # Friction stopped a fan's front: its tip is a deposit's edge from now on,
+            # which the pressure of the material behind may push on (an edge's
+            # acceleration has the pressure term; a rarefaction tip's has none).
+            marg_new[k, MF_KIND] = KIND_EDGE
+            marg_new[k, MF_T0] = math.nan
         for idx in (r.inner_new, r.outer_new):
             if 0 <= idx < nn:
                 rest_out[idx] = np.nan
@@ -202,6 +208,15 @@ def _finish(mf, nm, marg, hh, mm, dh, dm, beta, hs, ms, fh, conv, press, h_new, 
         s = int(marg_new[k, MF_SIGMA])
         kind = marg_new[k, MF_KIND]
         if kind == KIND_EDGE:
+            # An edge at rest after its update (held, or stopped by friction) stays at
+            # rest, and one whose fit would turn it back against its own forces stops:
+            # its cell keeps the momentum the update gave it (the friction threshold
+            # has acted on it).  Otherwise the fitted velocity.
+            if marg_new[k, MF_U] == 0.0 or not _keeps_course(
+                    s, marg_new[k, MF_X], fits[8 * k + 5], s * marg_new[k, MF_U], fits[8 * k + 3],
+                    coef, x0, dx, has_resist, has_u2):
+                marg_new[k, MF_U] = 0.0
+                continue
             marg_new[k, MF_U] = s * fits[8 * k + 3]
         j = int(fits[8 * k + 0])
         in_fan = kind == KIND_FAN and math.isfinite(marg[k, MF_T0]) and \
@@ -216,7 +231,8 @@ def _finish(mf, nm, marg, hh, mm, dh, dm, beta, hs, ms, fh, conv, press, h_new, 
         if kind == KIND_FAN:
             beta_m = _interp(coef, K.CENTRE, K.BETA_ACT, marg_new[k, MF_X], x0, dx)
             m_new[j] = s * tip_momentum(fits[8 * k + 5], fits[8 * k + 6], fits[8 * k + 2], h_new[j] * dx,
-                                        s * marg_new[k, MF_U], beta_m) / dx
+                                        s * marg_new[k, MF_U], beta_m,
+                                        _holds(coef, marg_new[k, MF_X], x0, dx, has_resist)) / dx
         else:
             m_new[j] = s * h_new[j] * (fits[8 * k + 3] + fits[8 * k + 4] * (2.0 / 3.0) * fits[8 * k + 2])
     any_out = any_rest

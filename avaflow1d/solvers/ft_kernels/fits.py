@@ -87,7 +87,9 @@ def _fit(h, m, k, marg, P, d, other, x0, dx, vcells, h_dry):
         u = s * K._velocity(h[j], m[j], h_dry)
         u_s = 0.0
     kind = int(marg[k, MF_KIND])
-    if kind == KIND_FAN:
+    if kind == KIND_FAN or marg[k, MF_U] == 0.0:
+        # A fan carries its velocity; an edge at rest stays at rest until its own
+        # forces move it (`_keeps_course`), whatever the material behind does.
         u = s * marg[k, MF_U]
     if not a > 0.0:
         a = 2.0 * h[Pk] * dx / (d[k] * d[k])
@@ -126,24 +128,92 @@ def _fraction(mg, face_wedge):
 
 
 @njit(cache=True)
-def _acceleration(mg, coef, x0, dx, has_resist, has_u2):
-    """Outward acceleration of the margin: drive - beta dh/dxi - friction (54).
+def _holds(coef, x, x0, dx, has_resist):
+    """True where friction can hold material at rest at x: |drive| <= friction limit."""
+    if not has_resist:
+        return False
+    return abs(_interp(coef, K.CENTRE, K.DRIVE, x, x0, dx)) <= _interp(coef, K.CENTRE, K.RESIST, x, x0,
+                                                                        dx)
+
+
+@njit(cache=True)
+def _point_forces(sigma, x, a, u, coef, x0, dx, has_resist, has_u2):
+    """(drive, r) at a margin at x: its outward driving acceleration (gravity, and the
+    pressure -beta dh/dxi of a profile a s + b s^2 behind it) and its friction limit
+    per unit mass (54).  Pass a = 0 for a fan (`_forces`).
+    """
+    drive = sigma * _interp(coef, K.CENTRE, K.DRIVE, x, x0, dx)
+    if a > 0.0:
+        # h >= 0 behind a margin: its pressure pushes outward or not at all (a fit
+        # with a < 0 is a profile that dips below 0 next to the margin).
+        drive += _interp(coef, K.CENTRE, K.BETA_ACT, x, x0, dx) * a
+    if not has_resist:
+        return drive, 0.0
+    r = _interp(coef, K.CENTRE, K.RESIST, x, x0, dx)
+    if has_u2:
+        r = max(r + _interp(coef, K.CENTRE, K.RESIST_U2, x, x0, dx) * u * u, 0.0)
+    return drive, r
+
+
+@njit(cache=True)
+def _forces(mg, coef, x0, dx, has_resist, has_u2):
+    """`_point_forces` of the `Margin` mg.
 
     A fan margin's tip is a rarefaction tip, h ~ s^2, so its pressure term is 0:
     only gravity and friction change its velocity.
     """
-    x = mg.sigma * mg.xi
-    drive = mg.sigma * _interp(coef, K.CENTRE, K.DRIVE, x, x0, dx)
-    if mg.kind == KIND_EDGE:
-        drive += _interp(coef, K.CENTRE, K.BETA_ACT, x, x0, dx) * mg.a
-    if not has_resist:
-        return drive
-    r = _interp(coef, K.CENTRE, K.RESIST, x, x0, dx)
-    if has_u2:
-        r = max(r + _interp(coef, K.CENTRE, K.RESIST_U2, x, x0, dx) * mg.u * mg.u, 0.0)
-    if mg.u == 0.0:
-        return math.copysign(max(abs(drive) - r, 0.0), drive)
-    return drive - math.copysign(r, mg.u)
+    a = mg.a if mg.kind == KIND_EDGE else 0.0
+    return _point_forces(mg.sigma, mg.sigma * mg.xi, a, mg.u, coef, x0, dx, has_resist, has_u2)
+
+
+@njit(cache=True)
+def _keeps_course(sigma, x, a, u_now, u_fit, coef, x0, dx, has_resist, has_u2):
+    """False where an edge margin's fitted velocity u_fit would contradict its own motion.
+
+    u_now is the margin's outward velocity after its update.  A margin at rest
+    (friction held it or stopped it) starts again only by its own forces, which the
+    update has applied; a moving one turns back only where its own forces (gravity,
+    the pressure of its profile, friction as a threshold) turn it.  Material behind
+    a margin may slow down or flow back, but at the margin pressure pushes outward
+    and friction only stops: a front decelerating on flat ground stops, it does not
+    retreat into its deposit (docs/rest.md, section 3).
+    """
+    if u_now == 0.0:
+        return u_fit == 0.0
+    if u_fit * u_now >= 0.0:
+        return True
+    drive, r = _point_forces(sigma, x, a, 0.0, coef, x0, dx, has_resist, has_u2)
+    return drive * u_fit > 0.0 and abs(drive) > r
+
+
+@njit(cache=True)
+def _motion(mg, coef, x0, dx, has_resist, has_u2, dt):
+    """(v, acc, stopped): the mean outward speed of the margin over a step of dt, its
+    mean acceleration and whether friction stopped it, with Coulomb friction as a
+    threshold (docs/rest.md, section 1).
+
+    Friction stops a moving margin but never reverses it within the step: a margin
+    that friction stops at t_s < dt moves u t_s / 2 and ends the step at rest (before,
+    u + dt acc overshot through 0 and the next step's friction pushed it back, so a
+    stopped front crept forward for ever).  Moving on, it is the constant-acceleration
+    step of (55).
+    """
+    drive, r = _forces(mg, coef, x0, dx, has_resist, has_u2)
+    u = mg.u
+    if u == 0.0:
+        acc = math.copysign(max(abs(drive) - r, 0.0), drive)
+        return 0.5 * dt * acc, acc, False
+    acc = drive - math.copysign(r, u)
+    u_new = u + dt * acc
+    if u_new * u > 0.0 or r == 0.0:
+        return u + 0.5 * dt * acc, acc, False
+    # Reverses within the step: friction stops it at t_s (when friction is what
+    # decelerates it: then |trial| <= limit) or it turns with the drive beyond.
+    trial = u + dt * drive
+    if abs(trial) <= dt * r or trial * u > 0.0:
+        t_s = min(max(-u / acc, 0.0), dt) if acc != 0.0 else dt
+        return 0.5 * u * t_s / dt, -u / dt, True
+    return u + 0.5 * dt * acc, acc, False
 
 
 @njit(cache=True)

@@ -19,7 +19,7 @@ from .. import kernels3 as K3
 from .finish import _finish, _held_inner, _held_nodes, _margin_contents
 from .fits import _mg
 from .step import _frame, _midstep_speed, _scalars
-from .table import _FLAGS, MF_SIGMA, OK, REJECT
+from .table import _FLAGS, KIND_FAN, MF_SIGMA, OK, REJECT
 
 __all__ = ["ft_substep3", "ft_step3", "ft_advance3"]
 
@@ -61,6 +61,11 @@ def _margin_quadratics(rc, hh, mm, mf, other, nm, h_dry, rest, has_rest):
         if not (0 < i1 < L - 1) or s * (i1 - other[k]) <= 0:
             continue
         room = min(s * (i1 - other[k]) - 1, 2)
+        if mg.kind == KIND_FAN:
+            # Behind a rarefaction tip (h ~ s^2, thin over many cells) the one-sided
+            # quadratic holds the tip up as a shelf; the one-sided difference follows
+            # it (docs/front_tracking.md, "Near a margin").
+            room = min(room, 1)
         i2, i3 = i1 - s, i1 - 2 * s
         w2h = hh[i2] if room >= 1 else 0.0
         w3h = hh[i3] if room >= 2 else 0.0

@@ -77,8 +77,14 @@ def _margin_slopes(hh, mm, dh, dm, ch, cm, quadratic, mf, other, nm, recon, fto,
             c_int = 0.0
             if quadratic:
                 c_int = ch[i1] if field == 0 else cm[i1]
-            slope, curv = _near(w, i1, s, mg, room, sign, d_[i1], c_int, fto[FTI_NEAR], dx,
-                                weno_eps)
+            mode = fto[FTI_NEAR]
+            if mode == 0 and mg.kind == KIND_FAN:
+                # Behind a rarefaction tip (h ~ s^2, thin over many cells) the one-sided
+                # quadratic slope steepens the tip into a flat shelf with MC slopes;
+                # the one-sided difference follows it (docs/front_tracking.md, "Near
+                # a margin").
+                mode = 2
+            slope, curv = _near(w, i1, s, mg, room, sign, d_[i1], c_int, mode, dx, weno_eps)
             d_[i1] = slope
             if quadratic:
                 if field == 0:

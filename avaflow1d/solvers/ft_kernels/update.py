@@ -52,6 +52,11 @@ def _update(mg, hh, mm, dh, dm, beta, hs, ms, fh, conv, press, parity, dt, v, ac
     if mg.kind == KIND_FAN:
         # Behind a rarefaction tip the invariant u + 2 sqrt(beta h) is the margin's velocity.
         u_t = mg.u + tau * acc - 2.0 * math.sqrt(beta_face * h_t)
+        if u_t < 0.0 <= mg.u + tau * acc and has_resist and \
+                abs(coef[K.CENTRE, K.DRIVE, P]) <= coef[K.CENTRE, K.RESIST, P]:
+            # Friction stops the tip's material where it can hold it; it never turns
+            # it back (`tip_momentum`).
+            u_t = 0.0
     else:
         u_t = mg.u + tau * acc + s_face * mg.u_s
     m_t = h_t * u_t
