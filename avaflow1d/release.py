@@ -35,6 +35,16 @@ class InitialProfile:
         """
         raise NotImplementedError
 
+    def taper(self, x, sigma):
+        """(w, h_top, u_top): the rise of h from an edge x of the material into it.
+
+        w is the width over which h rises linearly from its edge value to h_top
+        (0 at a jump, inf at an edge where h vanishes smoothly, like a cap's);
+        u_top is the velocity there.  A margin is a finite-depth one where the grid
+        cannot see w (docs/front_tracking.md, "Two kinds of margins").
+        """
+        return 0.0, self.edge_thickness(x, sigma), float(self.u(np.array([x]))[0])
+
     def cell_averages(self, edges):
         """Exact averages of h and m over the cells between `edges`."""
         edges = np.asarray(edges, dtype=float)
@@ -66,6 +76,9 @@ class _Cap(InitialProfile):
 
     def edge_thickness(self, x, sigma):
         return 0.0
+
+    def taper(self, x, sigma):
+        return np.inf, 0.0, float(self.u(np.array([x]))[0])
 
 
 
@@ -134,6 +147,17 @@ class _Table(InitialProfile):
     def edge_thickness(self, x, sigma):
         """The table's h at x from the side of the material (its own value at a point)."""
         return float(self._inside(self.hp, np.array([float(x)]), -sigma)[0])
+
+    def taper(self, x, sigma):
+        """The table's first segment inward from the edge x (one of its points)."""
+        he = self.edge_thickness(x, sigma)
+        i = int(np.argmin(np.abs(self.x - x)))
+        if he > 0.0 or self.x[i] != x:
+            return 0.0, he, float(self._inside(self.up, np.array([float(x)]), -sigma)[0])
+        j = i - int(sigma)
+        if not 0 <= j < len(self.x) or self.hp[j] <= 0.0:
+            return np.inf, 0.0, float(self.up[i])
+        return abs(float(self.x[j]) - float(x)), float(self.hp[j]), float(self.up[j])
 
     def _inside(self, values, x, side):
         """Piecewise-linear values at x, one-sided at the table's ends (0 outside)."""

@@ -179,3 +179,99 @@ def test_every_reconstruction_tracks_the_coarse_cap(reconstruction, band, reques
             dx = scene.domain.dx
             assert abs(float(ds.x_front[-1]) - cap.front(8.0)) <= tol * dx
             assert abs(float(ds.x_tail[-1]) - cap.tail(8.0)) <= tol * dx
+
+
+def taper_block(width, cells, solver="noc-ft", times=(0.0, 5.0, 10.0, 15.0), reconstruction="minmod"):
+    """The block [-200, 200] m with linear tapers of `width` to 0 at both ends."""
+    release = {"kind": "table",
+               "points": {"x": [-200.0 - width, -200.0, 200.0, 200.0 + width], "h": [0.0, H0, H0, 0.0],
+                          "units": "m"}}
+    return dam_scene(release, -1000, 1000, cells, solver, times, reconstruction)
+
+
+@pytest.mark.parametrize("cells", [500, 1000, 2000])
+def test_block_with_a_taper_the_grid_cannot_see_is_a_jump(cells):
+    """A 1 cm taper (h falls to 0 within a cell) is a finite-depth margin: both margins
+    at +-(200 m + 2 c0 t), h's L1 error no larger than plain noc's.  (Classified from
+    the table's points, these margins started from rest as edges and trailed by 17 dx
+    at t = 5 s and 23 dx at t = 10 s on 1000 cells.)"""
+    times = (0.0, 5.0, 10.0, 15.0)
+    ft = avaflow1d.run(taper_block(0.01, cells))
+    noc = avaflow1d.run(taper_block(0.01, cells, "noc"))
+    sc = taper_block(0.01, cells)
+    dx = sc.domain.dx
+    assert budget(ft) <= 1e-12 and float(ft.h.min()) >= 0.0
+    assert ft.attrs["front_tracking"].count("a jump in the cells") == 2
+    for t in times[1:]:
+        x = 200.0 + 2 * C0 * t
+        assert abs(float(ft.x_front.sel(time=t)) - x) <= 0.5 * dx
+        assert abs(float(ft.x_tail.sel(time=t)) + x) <= 0.5 * dx
+        exact = np.minimum(ritter_averages(sc.domain.edges, t, 200.0),
+                           ritter_averages(sc.domain.edges, t, -200.0, side=-1))
+        assert l1(ft, t, exact) <= l1(noc, t, exact)
+
+
+#: Fronts at t = 5, 10, 15 s of the tapered block (width in cells of the tested grid):
+#: the Lagrangian backend at 16 times the cells, its front at h = 1e-6 h0
+#: (`benchmarks/taper_reference.py`).  Plain noc at 16 times the cells lags these by
+#: its own captured front's lag (3.2 / 4.1 / 4.7 m on the 1 cm taper at 16000
+#: cells), more than half a cell of the tested grids, so it is no reference here.
+TAPER_FRONTS = {
+    (500, 0.5): (296.620, 395.590, 494.537),
+    (500, 1.0): (294.615, 393.608, 492.597),
+    (1000, 0.5): (297.795, 396.732, 495.647),
+    (1000, 1.0): (296.804, 395.789, 494.761),
+}
+
+
+@pytest.mark.parametrize("cells, cells_wide", list(TAPER_FRONTS))
+def test_block_with_a_taper_of_a_cell_or_less(cells, cells_wide):
+    dx = 2000.0 / cells
+    ft = avaflow1d.run(taper_block(cells_wide * dx, cells))
+    assert budget(ft) <= 1e-12 and float(ft.h.min()) >= 0.0
+    assert ft.attrs["front_tracking"].count("a jump in the cells") == 2
+    for t, x in zip((5.0, 10.0, 15.0), TAPER_FRONTS[cells, cells_wide]):
+        assert abs(float(ft.x_front.sel(time=t)) - x) <= 0.5 * dx
+        assert abs(float(ft.x_tail.sel(time=t)) + x) <= 0.5 * dx
+
+
+@pytest.mark.xfail(strict=True, reason="measured 0.8 / 4.7 / 7.7 dx behind at t = 5 / 10 / 15 s: an edge's "
+                   "fitted velocity does not reach 2 c0 once its tip becomes a rarefaction tip "
+                   "(docs/front_tracking.md, 'Limits')")
+def test_block_with_a_taper_of_eight_cells():
+    """An 8-cell taper is an edge with its slope; its front should follow the Lagrangian
+    reference at 16000 cells (282.550, 381.255, 480.252 m)."""
+    ft = avaflow1d.run(taper_block(16.0, 1000))
+    assert "taper 16 = 8 dx in the cells" in ft.attrs["front_tracking"]
+    for t, x in zip((5.0, 10.0, 15.0), (282.550, 381.255, 480.252)):
+        assert abs(float(ft.x_front.sel(time=t)) - x) <= 1.0
+
+
+@pytest.mark.parametrize("release", ["cap", "block"])
+@pytest.mark.parametrize("end", ["outflow", "free"])
+@pytest.mark.parametrize("cells", [100, 400])
+def test_a_body_leaves_entirely_through_an_open_end(release, end, cells):
+    """Down 40 degrees with delta 25 out through x_max: the front is retired at the
+    boundary, the tail when it comes within 3 cells of it; the run reaches its end and
+    the mass in the domain plus what left is the release's."""
+    body = ({"kind": "cap", "centre": "100 m", "half_length": "40 m", "height": "5 m"} if release == "cap"
+            else {"kind": "table", "points": {"x": [60.0, 140.0], "h": [5.0, 5.0], "units": "m"}})
+    doc = {
+        "scene": {"units": "physical", "title": "leaving"},
+        "domain": {"x_min": "0 m", "x_max": "400 m", "cells": cells},
+        "topography": {"kind": "plane", "inclination": "40 deg"},
+        "material": {"basal_friction": "25 deg", "internal_friction": "30 deg"},
+        "release": body,
+        "boundaries": {"left": "wall", "right": end},
+        "solver": {"name": "noc-ft", "cfl": 0.4, "reconstruction": "mc"},
+        "output": {"every": "5 s", "until": "40 s"},
+    }
+    ds = avaflow1d.run(load_scene_dict(doc))
+    assert ds.attrs["run_status"] == "success" and float(ds.time[-1]) == 40.0
+    left = -float(ds.mass_inflow_right[-1])
+    assert abs(float(ds.mass[-1]) + left - float(ds.mass[0])) <= 1e-12 * float(ds.mass[0])
+    assert float(ds.mass[-1]) <= 1e-12 * float(ds.mass[0])                     # all of it left
+    text = ds.attrs["front_tracking"]
+    assert f"front reached the downslope boundary ({end}) at t = " in text
+    assert f"tail came within 3 cells of the downslope boundary ({end}) at t = " in text
+    assert np.all(np.isnan(ds.u_front.values[-1:])) and np.all(np.isnan(ds.u_tail.values[-1:]))

@@ -46,6 +46,14 @@ _ROOM = 3
 #: A body touching a wall separates from it (a tail is born there) when the wall
 #: cell holds less than this fraction of the body's largest thickness.
 _SEPARATION = 1e-3
+#: A release whose h rises from 0 to its depth over at most this many cells is, for
+#: the grid, a jump: its margin is born at finite depth (docs/front_tracking.md,
+#: "Two kinds of margins").
+TAPER_CELLS = 1.0
+#: The front of a linear taper of width w released at rest runs, once its tip is a
+#: rarefaction tip, like a dam break from the top of the taper less TAPER_LAG w
+#: (measured: docs/front_tracking.md, "Two kinds of margins").
+TAPER_LAG = 1.0
 
 
 def margin_fit(d, dx, w1, w2=None):
@@ -182,7 +190,7 @@ class NocFt(Noc):
     def _release_margins(self):
         """The margin table at t = 0 and the list of sides that are not tracked."""
         F, p, dx = self._F, self.problem, self.dx
-        rows, untracked = [], []
+        rows, untracked, notes, feet = [], [], [], []
         ini = p.initial
         for a, b in self._bodies():
             for sigma, edge in ((-1, a), (1, b)):
@@ -196,6 +204,22 @@ class NocFt(Noc):
                 row[F.MF_SIGMA], row[F.MF_X] = sigma, edge
                 he = ini.edge_thickness(edge, sigma)
                 ue = float(ini.u(np.array([edge - sigma * 1e-9 * dx]))[0])
+                side = "front" if sigma > 0 else "tail"
+                width, h_top, u_top = ini.taper(edge, sigma)
+                if he > 0.0:
+                    notes.append((edge, f"{side}: h jumps to 0 at the edge"))
+                elif width <= TAPER_CELLS * dx:
+                    # A taper the grid cannot see is a jump to it: the margin is born at
+                    # finite depth, where the taper's front runs from.
+                    notes.append((edge, f"{side}: taper {width:.3g} <= {TAPER_CELLS:g} dx = "
+                                        f"{TAPER_CELLS * dx:.3g}, a jump in the cells"))
+                    he, ue = h_top, u_top
+                    feet.append((edge - sigma * (1.0 + TAPER_LAG) * width, edge))
+                    edge = edge - sigma * (1.0 + TAPER_LAG) * width
+                    row[F.MF_X] = edge
+                else:
+                    notes.append((edge, f"{side}: h vanishes at the edge" + (
+                        "" if math.isinf(width) else f" (taper {width:.3g} = {width / dx:.3g} dx in the cells)")))
                 if he > 0.0:
                     c = self.physics.coefficients(np.array([edge]))
                     beta = float(c.beta_act[0])
@@ -214,12 +238,30 @@ class NocFt(Noc):
                     row[F.MF_U] = ue
                 rows.append(row)
         table = np.array(rows).reshape(len(rows), F.MF_SIZE)
-        return table[np.argsort(table[:, F.MF_X], kind="stable")], untracked
+        order = np.argsort(table[:, F.MF_X], kind="stable")
+        self._kind_notes = [notes[k][1] for k in order]
+        # (margin, foot) of each margin born at a taper the grid cannot see.
+        self._taper_feet = feet
+        return table[order], untracked
 
     # -- protocol --------------------------------------------------------------------
     def initial_state(self):
         p = self.problem
         h, m = p.initial.cell_averages(p.edges)
+        for x, foot in self._taper_feet:
+            # The taper's material beyond the margin cell joins it: the cells beyond a
+            # margin cell are empty, and the mass is the release's exactly.
+            # The margin cell holds the margin with material on its inner side.
+            sigma = 1.0 if foot > x else -1.0
+            j = math.ceil((x - p.x_min) / self.dx) - 1 if sigma > 0 else math.floor((x - p.x_min) / self.dx)
+            k = math.ceil((foot - p.x_min) / self.dx) - 1 if sigma > 0 else math.floor((foot - p.x_min) / self.dx)
+            j, k = min(max(j, 0), len(h) - 1), min(max(k, 0), len(h) - 1)
+            lo, hi = (j + 1, k + 1) if k > j else (k, j)
+            if hi > lo:
+                h[j] += h[lo:hi].sum()
+                m[j] += m[lo:hi].sum()
+                h[lo:hi] = 0.0
+                m[lo:hi] = 0.0
         marg = self._initial_margins.copy()
         state = NocFtState(h, m, 0, margins=marg, t=0.0)
         if len(marg):
@@ -246,11 +288,11 @@ class NocFt(Noc):
         """What was tracked, for the Dataset (attribute ``front_tracking``)."""
         F = self._F
         kinds = []
-        for row in self._initial_margins:
+        for row, note in zip(self._initial_margins, self._kind_notes):
             side = "front" if row[F.MF_SIGMA] > 0 else "tail"
             how = ("born at finite depth: Riemann start, carried velocity" if row[F.MF_KIND] == F.KIND_FAN
                    else "edge: fitted velocity")
-            kinds.append(f"{side} at x = {row[F.MF_X]:.6g} tracked from t = 0 ({how})")
+            kinds.append(f"{side} at x = {row[F.MF_X]:.6g} tracked from t = 0 ({how}; {note.split(': ', 1)[1]})")
         text = "; ".join(kinds + [f"not tracked: {u}" for u in self._untracked]
                          + [e for _, e in self._events]) or "no margin"
         return {"front_tracking": text}
@@ -486,6 +528,20 @@ class NocFt(Noc):
                 keep[j] = False
                 self._event(state.t, f"tail reached the upslope boundary ({p.left}) at "
                                      f"t = {state.t:.6g}, x = {marg[j, F.MF_X]:.6g}: captured from then on")
+            # The last margin of a body whose other side already belongs to a boundary
+            # (its front left through an open end, or it lies against a wall) needs
+            # _ROOM cells of material between it and that boundary: closer, the body
+            # is leaving (or piled there) and the rest of it is captured.
+            elif s < 0 and j == len(marg) - 1 and P[j] >= n - 1 - _ROOM:
+                keep[j] = False
+                self._event(state.t, f"tail came within {_ROOM} cells of the downslope boundary "
+                                     f"({p.right}) at t = {state.t:.6g}, x = {marg[j, F.MF_X]:.6g}: "
+                                     f"the body's rest is captured from then on")
+            elif s > 0 and j == 0 and P[j] <= _ROOM:
+                keep[j] = False
+                self._event(state.t, f"front came within {_ROOM} cells of the upslope boundary "
+                                     f"({p.left}) at t = {state.t:.6g}, x = {marg[j, F.MF_X]:.6g}: "
+                                     f"the body's rest is captured from then on")
         for j in range(len(marg) - 1):
             if marg[j, F.MF_SIGMA] > 0 > marg[j + 1, F.MF_SIGMA] and P[j + 1] - P[j] < 2 * _ROOM:
                 keep[j] = keep[j + 1] = False
