@@ -275,3 +275,64 @@ def test_a_body_leaves_entirely_through_an_open_end(release, end, cells):
     assert f"front reached the downslope boundary ({end}) at t = " in text
     assert f"tail came within 3 cells of the downslope boundary ({end}) at t = " in text
     assert np.all(np.isnan(ds.u_front.values[-1:])) and np.all(np.isnan(ds.u_tail.values[-1:]))
+
+
+def _ridge_doc(cells):
+    """A cap released on a ridge of the basal topography (flanks of 14 degrees, delta 12):
+    it slides off both sides and the layer on the crest thins to nothing."""
+    x = np.linspace(-100.0, 100.0, 41)
+    return {
+        "scene": {"units": "physical", "title": "cap split by a ridge"},
+        "domain": {"x_min": "-300 m", "x_max": "300 m", "cells": cells},
+        "topography": {"kind": "plane", "inclination": "0 deg",
+                       "basal": {"x": x.tolist(), "b": (20.0 * np.maximum(0.0, 1.0 - np.abs(x) / 80.0)).tolist(),
+                                 "units": "m"}},
+        "material": {"basal_friction": "12 deg", "internal_friction": "20 deg"},
+        "release": {"kind": "cap", "centre": "0 m", "half_length": "50 m", "height": "4 m"},
+        "boundaries": {"left": "wall", "right": "wall"},
+        "solver": {"name": "noc-ft", "cfl": 0.4, "reconstruction": "mc"},
+        "output": {"every": "10 s", "until": "60 s"},
+    }
+
+
+def test_a_body_split_by_a_ridge_gets_two_new_margins():
+    """The crest's layer falls below 1e-3 of the largest thickness over 8 cells: a front
+    and a tail are born there and tracked (before: an interior film of 1e-8 m on the
+    crest moving at 5 m/s, never said)."""
+    ds = avaflow1d.run(load_scene_dict(_ridge_doc(300)))
+    text = ds.attrs["front_tracking"]
+    assert "a body split at t = " in text and "a front and a tail are born at its ends" in text
+    assert budget(ds) <= 1e-12 and float(ds.h.min()) >= 0.0
+    h = ds.h.values[-1]
+    x = ds.x.values
+    assert np.all(h[np.abs(x) < 30.0] == 0.0)                          # the crest is dry
+    np.testing.assert_allclose(h, h[::-1], rtol=0, atol=1e-12)         # and the two bodies mirror images
+
+
+def test_a_surge_that_overtakes_a_fan_front_is_said_and_captured():
+    """A block whose rear half moves at 30 m/s into its front half at rest: the shock
+    reaches the front's rarefaction tip at t ~ 8.7-8.9 s (800-3200 cells).  Before, the
+    front kept its carried 2 c0 and reported 760 m at t = 40 s while the material ran
+    to the far wall; now the front is captured from then on, as noc does it."""
+    doc = {
+        "scene": {"units": "physical", "title": "surge"},
+        "domain": {"x_min": "-100 m", "x_max": "1500 m", "cells": 800},
+        "topography": {"kind": "plane", "inclination": "0 deg"},
+        "material": {"basal_friction": "0 deg", "internal_friction": "0 deg", "earth_pressure": "isotropic"},
+        "release": {"kind": "table", "points": {"x": [0.0, 100.0, 100.001, 200.0], "h": [5.0, 5.0, 5.0, 5.0],
+                                                "u": [30.0, 30.0, 0.0, 0.0],
+                                                "units": {"x": "m", "h": "m", "u": "m/s"}}},
+        "boundaries": {"left": "wall", "right": "wall"},
+        "solver": {"name": "noc-ft", "cfl": 0.4, "reconstruction": "mc"},
+        "output": {"times": ["0 s", "5 s", "10 s", "20 s", "35 s"]},
+    }
+    ds = avaflow1d.run(load_scene_dict(doc))
+    text = ds.attrs["front_tracking"]
+    caught = [e for e in text.split("; ") if e.startswith("front at x = ") and "overtaken" in e]
+    assert len(caught) == 1 and "captured from then on" in caught[0]
+    t_caught = float(caught[0].split("at t = ")[1].split(":")[0])
+    assert 8.0 < t_caught < 9.5
+    assert budget(ds) <= 1e-12 and float(ds.h.min()) >= 0.0
+    assert float(ds.x_front.sel(time=5.0)) == pytest.approx(200.0 + 2 * math.sqrt(G * 5.0) * 5.0, rel=1e-9)
+    # plain noc at 12800 cells: 1410.1 m (h = 1e-6 h0); the captured front at 800 cells: 1374.
+    assert 1360.0 < float(ds.x_front.sel(time=35.0)) < 1420.0

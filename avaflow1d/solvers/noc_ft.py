@@ -50,6 +50,14 @@ _SEPARATION = 1e-3
 #: the grid, a jump: its margin is born at finite depth (docs/front_tracking.md,
 #: "Two kinds of margins").
 TAPER_CELLS = 1.0
+#: A body splits where a layer inside it is thinner than _SEPARATION of the largest
+#: thickness over at least this many cells (two margins closer than 2 _ROOM + 1
+#: cells would merge again).
+_GAP = 2 * _ROOM + 2
+#: A fan's tip is overtaken when the material behind it moves outward faster than
+#: the margin by more than this fraction of the margin's speed plus its birth's
+#: wave speed sqrt(beta h_e).
+_SURGE = 0.2
 #: The front of a linear taper of width w released at rest runs, once its tip is a
 #: rarefaction tip, like a dam break from the top of the taper less TAPER_LAG w
 #: (measured: docs/front_tracking.md, "Two kinds of margins").
@@ -361,7 +369,7 @@ class NocFt(Noc):
         new = NocFtState(h, m, 0, state.inflow_left + left, state.inflow_right + right,
                          rest if any_rest else None, margins=marg, t=state.t + dt,
                          **self._outermost(marg))
-        if self._quiet_step(new, state.margins):
+        if self._quiet_step(new, state.margins) and self._gap(new) is None and not self._overtaken(new):
             return new
         return self._summarise(self._topology(new, state.margins))
 
@@ -550,7 +558,114 @@ class NocFt(Noc):
         if not keep.all():
             marg = marg[keep]
         state = self._merge_empty_resting(replace(state, margins=marg), before)
-        return self._separations(state, state.margins)
+        state = self._separations(state, state.margins)
+        return self._surges(self._splits(state))
+
+    def _overtaken(self, state):
+        """True where material two and three cells behind a fan's margin moves outward
+        faster than the margin: a surge has caught the rarefaction tip."""
+        F, dx = self._F, self.dx
+        marg, h, m = state.margins, state.h, state.m
+        n = len(h)
+        for row in marg:
+            if row[F.MF_KIND] != F.KIND_FAN:
+                continue
+            s = int(row[F.MF_SIGMA])
+            P = min(max(int((row[F.MF_X] - self.problem.x_min) // dx), 0), n - 1)
+            if not _ROOM < P < n - 1 - _ROOM:
+                continue      # the boundary's cells: `_topology` retires it there
+            for i in (P - 2 * s, P - 3 * s):
+                # (Behind a rarefaction tip u = u_F - 2 sqrt(beta h) < u_F; the margin
+                # allows for the under-resolved tip's few per cent.)
+                if 0 <= i < n and h[i] > 0.0 and s * m[i] / h[i] > s * row[F.MF_U] + _SURGE * (
+                        abs(row[F.MF_U]) + math.sqrt(row[F.MF_BETA] * row[F.MF_HE])):
+                    return True
+        return False
+
+    def _surges(self, state):
+        """A fan whose tip a surge has caught (`_overtaken`) is captured from then on.
+
+        Its tip is no longer a rarefaction tip, so its carried velocity is wrong (the
+        surge would run through the margin), and an edge's fitted velocity behind a
+        shock at a dry front is not reliable either (measured: docs/front_tracking.md,
+        "Limits"); the captured front is noc's.
+        """
+        F = self._F
+        if not self._overtaken(state):
+            return state
+        marg = state.margins
+        keep = np.ones(len(marg), bool)
+        for k, row in enumerate(marg):
+            if row[F.MF_KIND] == F.KIND_FAN and self._overtaken(replace(state, margins=row[None, :])):
+                keep[k] = False
+                self._event(state.t, f"{'front' if row[F.MF_SIGMA] > 0 else 'tail'} at x = {row[F.MF_X]:.6g} "
+                                     f"overtaken by a faster surge at t = {state.t:.6g}: captured from then on")
+        return self._summarise(replace(state, margins=marg[keep]))
+
+    def _gap(self, state):
+        """(first, last) cells of the widest run of at least _GAP cells inside one body
+        where h < _SEPARATION of the largest thickness, with material on both sides and
+        _ROOM cells between the run and each margin cell; None if there is none."""
+        F, dx = self._F, self.dx
+        marg, h = state.margins, state.h
+        n = len(h)
+        if len(marg) == 0:
+            return None
+        thin = h < _SEPARATION * h.max()
+        if not thin.any():
+            return None
+        # The cells of each body: from its tail's margin cell (or x_min) to its front's.
+        cells = [int((x - self.problem.x_min) // dx) for x in marg[:, F.MF_X]]
+        sig = marg[:, F.MF_SIGMA]
+        starts = ([0] if sig[0] > 0 else []) + [c for c, q in zip(cells, sig) if q < 0]
+        ends = [c for c, q in zip(cells, sig) if q > 0] + ([n - 1] if sig[-1] < 0 else [])
+        best = None
+        for a, b in zip(starts, ends):
+            lo, hi = a + _ROOM + 1, b - _ROOM - 1
+            if hi - lo < _GAP:
+                continue
+            seg = thin[lo:hi + 1]
+            if not seg.any() or seg.all():
+                continue
+            # Runs of thin cells with a wet cell on each side (inside the segment).
+            edges = np.flatnonzero(np.diff(np.concatenate([[0], seg.astype(np.int8), [0]])))
+            for i, j in zip(edges[::2], edges[1::2]):
+                if j - i >= _GAP and i > 0 and j < len(seg) and (best is None or j - i > best[1] - best[0] + 1):
+                    best = (lo + i, lo + j - 1)
+        return best
+
+    def _splits(self, state):
+        """Where a layer inside a body has thinned to nothing over _GAP cells (a cap
+        split by a ridge, a body leaving a deposit behind on a slope), the body is
+        two: a front is born at the run's upslope end and a tail at its downslope
+        end, tracked from then on; the run's contents join the cells beside it
+        (mass and momentum kept)."""
+        gap = self._gap(state)
+        if gap is None:
+            return state
+        F, p, dx = self._F, self.problem, self.dx
+        a, b = gap
+        h, m = state.h.copy(), state.m.copy()
+        mid = (a + b + 1) // 2
+        h[a - 1] += h[a:mid].sum()
+        m[a - 1] += m[a:mid].sum()
+        h[b + 1] += h[mid:b + 1].sum()
+        m[b + 1] += m[mid:b + 1].sum()
+        h[a:b + 1] = 0.0
+        m[a:b + 1] = 0.0
+        rows = []
+        for sigma, x, inner in ((1, p.x_min + a * dx, a - 1), (-1, p.x_min + (b + 1) * dx, b + 1)):
+            row = np.zeros(F.MF_SIZE)
+            row[F.MF_SIGMA], row[F.MF_KIND], row[F.MF_T0] = sigma, F.KIND_EDGE, math.nan
+            row[F.MF_X] = x
+            row[F.MF_U] = m[inner] / h[inner]
+            rows.append(row)
+        marg = np.vstack([state.margins] + [r[None, :] for r in rows])
+        marg = marg[np.argsort(marg[:, F.MF_X], kind="stable")]
+        self._event(state.t, f"a body split at t = {state.t:.6g}: h < {_SEPARATION:g} of the largest "
+                             f"thickness over [{p.x_min + a * dx:.6g}, {p.x_min + (b + 1) * dx:.6g}]; a front "
+                             f"and a tail are born at its ends, tracked from then on")
+        return self._summarise(replace(state, h=h, m=m, margins=marg, rest=None))
 
     def _merge_empty_resting(self, state, before):
         """A margin that slid back into material at rest moves onto its inner face.
