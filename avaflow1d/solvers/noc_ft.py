@@ -132,6 +132,7 @@ class NocFt(Noc):
         fto[F.FTI_SOURCE] = o["source_quadrature"] == "mass"
         fto[F.FTI_FACE] = o["face_value"] == "wedge"
         fto[F.FTI_BAND] = o["margin_band"]
+        fto[F.FTI_THIRD] = self._k3 is not None
         ftf = np.zeros(F.FTF_SIZE)
         ftf[F.FTF_EMPTY] = o["empty_fraction"]
         ftf[F.FTF_RIEMANN] = o["riemann_cells"]
@@ -523,12 +524,18 @@ class NocFt(Noc):
             i1, i2 = c - s, c - 2 * s
             if not (0 <= min(c, i2) and max(c, i2) < n) or d == dx:
                 continue
-            if marg[j, F.MF_U] != 0.0 or m[c] != 0.0 or m[i1] != 0.0 or m[i2] != 0.0 or h[c] <= 0.0:
+            # The margin cell may carry the inward momentum of its own slide (it keeps the
+            # momentum its update gave it, docs/front_tracking.md section 7): a sliver
+            # sliding back into resting material joins it all the same, and that small
+            # inward momentum is dropped, as the friction holding the cells it joins
+            # would take it (margin momentum is reset, not conserved: section 5, 4).
+            if marg[j, F.MF_U] != 0.0 or s * m[c] > 0.0 or m[i1] != 0.0 or m[i2] != 0.0 or h[c] <= 0.0:
                 continue
             if not changed:
                 h, m, marg, changed = h.copy(), m.copy(), marg.copy(), True
             h[i1] += h[c]
             h[c] = 0.0
+            m[c] = 0.0
             marg[j, F.MF_X] = p.x_min + (i1 + (1 if s > 0 else 0)) * dx
         if not changed:
             return state

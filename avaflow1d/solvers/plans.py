@@ -79,7 +79,7 @@ NOC3 = Plan(
 NOC_FT3 = Plan(
     probe=(_F + "order3", "_simpson_node_fluxes", "f1 i f3 f1 f"),
     here=_NOC3_HERE + ((_K3 + "corrector", "new_contents", "f3 i i"),) + _MARGINS_HERE + (
-        (_F + "order3", "_margin_quadratics", "f3 f1 f1 f1 i1 i f f1 b"),
+        (_F + "order3", "_margin_quadratics", "f3 f1 f1 f1 i1 i f f1 b b f"),
         (_F + "step", "_midstep_speed", "f1 f1 f2 i f3 i1 f1"),
     ),
     worker=(_FINISH, _CORRECT3),

@@ -89,6 +89,13 @@ def _fit(h, m, k, marg, P, d, other, x0, dx, vcells, h_dry):
     kind = int(marg[k, MF_KIND])
     if kind == KIND_FAN:
         u = s * marg[k, MF_U]
+    elif inner >= 1:
+        # An edge does not move against the material next to it: the line fitted to a
+        # decelerating profile can cross 0 between the last cell and the margin, and a
+        # stopping front would then run back into its own deposit.
+        u_next = s * K._velocity(h[i1], m[i1], h_dry)
+        if u * u_next < 0.0 or (u_next == 0.0 and m[i1] == 0.0 and u < 0.0):
+            u = 0.0
     if not a > 0.0:
         a = 2.0 * h[Pk] * dx / (d[k] * d[k])
     return Margin(s, Pk, s * marg[k, MF_X], s * (x0 + Pk * dx), d[k], u, u_s, a, b, inner, kind)

@@ -25,11 +25,34 @@ __all__ = ["ft_substep3", "ft_step3", "ft_advance3"]
 
 
 @njit(cache=True)
-def _one_sided(rc, f, i1, s, w1, w2, w3, room):
-    """The quadratic of the cell next to a margin cell from its own and its two inner
-    neighbours' averages (exact for a quadratic profile); linear or constant with
-    fewer cells behind it."""
-    if room >= 2:
+def _one_sided(rc, f, i1, s, w1, w2, w3, w4, room, linear, switch):
+    """The quadratic of the cell next to a margin cell.
+
+    With three cells behind it: the interior's centred quadratic (linear weights) with,
+    beyond the cell, the average that the cubic through the four inner averages w1..w4
+    has there, w0 = 4 w1 - 6 w2 + 4 w3 - w4.  Its point value is then exact for a cubic
+    profile (the momentum h u at an edge is one where h is quadratic and u linear) and
+    its half contents err as the interior's do, so that the errors of two neighbouring
+    halves cancel in the staggered average as they do inside; the quadratic through
+    w1..w3 alone errs by O(dx^3) in both, which the margin cells did not cancel.  The
+    cubic's part, the third difference T = w1 - 3 w2 + 3 w3 - w4, enters with 1 - theta,
+    theta = min(1, (|T| / (max first difference) / switch)^4): O(dx^2) where the four
+    cells are smooth, 1 at a kink or jump (the back of a deposit), where w0 falls back to
+    the quadratic's 3 w1 - 3 w2 + w3; with linear weights (central3) theta = 0.  With
+    two cells behind it: that quadratic (exact for a quadratic profile); linear or
+    constant with fewer."""
+    if room >= 3:
+        t3 = w1 - 3.0 * w2 + 3.0 * w3 - w4
+        theta = 0.0
+        top = max(abs(w1 - w2), max(abs(w2 - w3), abs(w3 - w4)))
+        if not linear and top > 0.0:
+            theta = min(1.0, (abs(t3) / top / switch) ** 4)
+        w0 = 3.0 * w1 - 3.0 * w2 + w3 + (1.0 - theta) * t3
+        c2 = 0.5 * (w0 - 2.0 * w1 + w2)
+        rc[f, 2, i1] = c2
+        rc[f, 1, i1] = s * 0.5 * (w0 - w2)
+        rc[f, 0, i1] = w1 - c2 / 12.0
+    elif room >= 2:
         c2 = 0.5 * (w1 - 2.0 * w2 + w3)
         rc[f, 2, i1] = c2
         rc[f, 1, i1] = s * 0.5 * (3.0 * w1 - 4.0 * w2 + w3)
@@ -41,7 +64,7 @@ def _one_sided(rc, f, i1, s, w1, w2, w3, room):
 
 
 @njit(cache=True)
-def _margin_quadratics(rc, hh, mm, mf, other, nm, h_dry, rest, has_rest):
+def _margin_quadratics(rc, hh, mm, mf, other, nm, h_dry, rest, has_rest, linear, switch):
     """Margin cells (their average, no slope: the tracking update describes them), the
     empty cell beyond, and the one-sided quadratics of the cells next to them, kept
     >= 0 in h (scaled about the average, as the interior's) with u tied to h there."""
@@ -60,18 +83,20 @@ def _margin_quadratics(rc, hh, mm, mf, other, nm, h_dry, rest, has_rest):
         i1 = P - s
         if not (0 < i1 < L - 1) or s * (i1 - other[k]) <= 0:
             continue
-        room = min(s * (i1 - other[k]) - 1, 2)
-        i2, i3 = i1 - s, i1 - 2 * s
+        room = min(s * (i1 - other[k]) - 1, 3)
+        i2, i3, i4 = i1 - s, i1 - 2 * s, i1 - 3 * s
         w2h = hh[i2] if room >= 1 else 0.0
         w3h = hh[i3] if room >= 2 else 0.0
+        w4h = hh[i4] if room >= 3 else 0.0
         w2m = mm[i2] if room >= 1 else 0.0
         w3m = mm[i3] if room >= 2 else 0.0
+        w4m = mm[i4] if room >= 3 else 0.0
         # A resting cell keeps the split it was made of (docs/rest.md), already in rc.
         resting1 = has_rest and 0 <= i1 - 1 < len(rest) and not np.isnan(rest[i1 - 1])
         resting2 = has_rest and 0 <= i2 - 1 < len(rest) and not np.isnan(rest[i2 - 1])
         if not resting1:
-            _one_sided(rc, h_field, i1, float(s), hh[i1], w2h, w3h, room)
-            _one_sided(rc, m_field, i1, float(s), mm[i1], w2m, w3m, room)
+            _one_sided(rc, h_field, i1, float(s), hh[i1], w2h, w3h, w4h, room, linear, switch)
+            _one_sided(rc, m_field, i1, float(s), mm[i1], w2m, w3m, w4m, room, linear, switch)
         if room >= 2 and s * (i2 - other[k]) > 1 and not resting2:
             # The next cell's own stencil (i3, i2, i1) is smooth, but the smoothness
             # switch of the WENO weights also reads the second difference at i1, which
@@ -173,7 +198,8 @@ def ft_advance3(h, m, parity, count, rest, has_rest, marg, nm, t, coef0, coef1, 
         hh = hp[1:L + 1]
         mm = mp[1:L + 1]
         rc = K3.reconstruct(hp, mp, parity, rest, has_rest, iopt, fopt)
-        _margin_quadratics(rc, hh, mm, mf, other, nm, h_dry, rest, has_rest)
+        _margin_quadratics(rc, hh, mm, mf, other, nm, h_dry, rest, has_rest,
+                           iopt[K3.IOPT_LINEAR] != 0, fopt[K3.FOPT_SWITCH])
         beta, pv = K3.predict(rc, parity, coef3, iopt, fopt, dt)
         for k in range(nm):        # fluxes at margin cells come from the tracking update only
             for i in (P[k], P[k] + int(marg[k, MF_SIGMA])):

@@ -11,7 +11,8 @@ from .. import kernels as K
 
 __all__ = ["MF_SIGMA", "MF_X", "MF_U", "MF_KIND", "MF_T0", "MF_XI0", "MF_HE", "MF_VE",
            "MF_ACC", "MF_BETA", "MF_SIZE", "KIND_EDGE", "KIND_FAN", "FTI_NEAR",
-           "FTI_MOMENTUM", "FTI_VCELLS", "FTI_SOURCE", "FTI_FACE", "FTI_BAND", "FTI_SIZE",
+           "FTI_MOMENTUM", "FTI_VCELLS", "FTI_SOURCE", "FTI_FACE", "FTI_BAND", "FTI_THIRD",
+           "FTI_SIZE",
            "NEAR", "FTF_EMPTY", "FTF_RIEMANN", "FTF_XMIN", "FTF_WENO2_EPS", "FTF_SIZE",
            "OK", "REJECT", "SHORT", "ESCAPE", "Margin", "Update"]
 
@@ -22,8 +23,11 @@ MF_SIZE = 10
 KIND_EDGE, KIND_FAN = 0, 1
 
 # Integer tracking options.
-FTI_NEAR, FTI_MOMENTUM, FTI_VCELLS, FTI_SOURCE, FTI_FACE, FTI_BAND = range(6)
-FTI_SIZE = 6
+FTI_NEAR, FTI_MOMENTUM, FTI_VCELLS, FTI_SOURCE, FTI_FACE, FTI_BAND, FTI_THIRD = range(7)
+FTI_SIZE = 7
+#: FTI_THIRD = 1 (solver.order = 3): at an edge margin the crossed face and the margin
+#: region are integrated in time at third order and the margin cell's momentum is split
+#: with its fitted velocity (`update._face_integrals`, `update._update`).
 NEAR = {"quadratic": 0, "anchored": 1, "linear": 2, "weno2": 3, "interior": 4}
 # Float tracking options.
 FTF_EMPTY, FTF_RIEMANN, FTF_XMIN, FTF_WENO2_EPS = range(4)
