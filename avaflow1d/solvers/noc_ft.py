@@ -524,12 +524,14 @@ class NocFt(Noc):
             i1, i2 = c - s, c - 2 * s
             if not (0 <= min(c, i2) and max(c, i2) < n) or d == dx:
                 continue
-            # The margin cell may carry the inward momentum of its own slide (it keeps the
-            # momentum its update gave it, docs/front_tracking.md section 7): a sliver
-            # sliding back into resting material joins it all the same, and that small
-            # inward momentum is dropped, as the friction holding the cells it joins
-            # would take it (margin momentum is reset, not conserved: section 5, 4).
-            if marg[j, F.MF_U] != 0.0 or s * m[c] > 0.0 or m[i1] != 0.0 or m[i2] != 0.0 or h[c] <= 0.0:
+            # At order 3 the margin cell may carry the inward momentum of its own slide
+            # (it keeps the momentum its update gave it, docs/front_tracking.md section
+            # 7): a sliver sliding back into resting material joins it all the same, and
+            # that small inward momentum is dropped, as the friction holding the cells it
+            # joins would take it (margin momentum is reset, not conserved: section 5, 4).
+            # Order 2 keeps the figures of docs/rest.md until they are measured again.
+            moving = m[c] != 0.0 if self._k3 is None else s * m[c] > 0.0
+            if marg[j, F.MF_U] != 0.0 or moving or m[i1] != 0.0 or m[i2] != 0.0 or h[c] <= 0.0:
                 continue
             if not changed:
                 h, m, marg, changed = h.copy(), m.copy(), marg.copy(), True
