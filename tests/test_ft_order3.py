@@ -41,7 +41,7 @@ def table1(cells, times, reconstruction="weno3"):
 
 
 #: The paper's NFT columns of Table I (E (84) at its dx = 32/90, 32/180, 32/360: ours at
-#: 100, 200, 400 cells on [0, 320/9]), ../shared/SPEC.md section 2.2.
+#: 100, 200, 400 cells on [0, 320/9]), as docs/front_tracking.md section 8 quotes them.
 PAPER_NFT = {
     100: {1.0: 6.429e-4, 2.0: 1.6521e-3, 4.0: 2.3625e-3, 6.0: 2.3641e-3, 8.0: 2.2648e-3},
     200: {1.0: 1.023e-4, 2.0: 2.217e-4, 4.0: 2.776e-4, 6.0: 2.680e-4, 8.0: 2.620e-4},
