@@ -41,7 +41,7 @@ class InitialProfile:
         w is the width over which h rises linearly from its edge value to h_top
         (0 at a jump, inf at an edge where h vanishes smoothly, like a cap's);
         u_top is the velocity there.  A margin is a finite-depth one where the grid
-        cannot see w (docs/front_tracking.md, "Two kinds of margins").
+        cannot see w (docs/front_tracking.md, section 3).
         """
         return 0.0, self.edge_thickness(x, sigma), float(self.u(np.array([x]))[0])
 

@@ -239,7 +239,7 @@ def test_block_with_a_taper_of_a_cell_or_less(cells, cells_wide):
 
 @pytest.mark.xfail(strict=True, reason="measured 0.8 / 4.7 / 7.7 dx behind at t = 5 / 10 / 15 s: an edge's "
                    "fitted velocity does not reach 2 c0 once its tip becomes a rarefaction tip "
-                   "(docs/front_tracking.md, 'Limits')")
+                   "(docs/front_tracking.md, section 11)")
 def test_block_with_a_taper_of_eight_cells():
     """An 8-cell taper is an edge with its slope; its front should follow the Lagrangian
     reference at 16000 cells (282.550, 381.255, 480.252 m)."""

@@ -60,7 +60,7 @@ _GAP = 2 * _ROOM + 2
 _SURGE = 0.2
 #: The front of a linear taper of width w released at rest runs, once its tip is a
 #: rarefaction tip, like a dam break from the top of the taper less TAPER_LAG w
-#: (measured: docs/front_tracking.md, "Two kinds of margins").
+#: (measured: docs/front_tracking.md, section 3).
 TAPER_LAG = 1.0
 
 
@@ -589,7 +589,7 @@ class NocFt(Noc):
         Its tip is no longer a rarefaction tip, so its carried velocity is wrong (the
         surge would run through the margin), and an edge's fitted velocity behind a
         shock at a dry front is not reliable either (measured: docs/front_tracking.md,
-        "Limits"); the captured front is noc's.
+        section 11); the captured front is noc's.
         """
         F = self._F
         if not self._overtaken(state):
