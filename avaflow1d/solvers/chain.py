@@ -103,8 +103,12 @@ def _ghost(kind, w, h, h_next):
 
 def _extended(b, h, ends):
     """Nodes and cells with one ghost cell at each end."""
-    wl, hl = _ghost(ends.left, b[1] - b[0], h[0], h[1])
-    wr, hr = _ghost(ends.right, b[-1] - b[-2], h[-1], h[-2])
+    # A chain of one cell (what is left inside the domain of a body leaving through
+    # an open end) extrapolates from that cell alone.
+    inner_l = h[1] if len(h) > 1 else h[0]
+    inner_r = h[-2] if len(h) > 1 else h[-1]
+    wl, hl = _ghost(ends.left, b[1] - b[0], h[0], inner_l)
+    wr, hr = _ghost(ends.right, b[-1] - b[-2], h[-1], inner_r)
     bb = np.concatenate([[b[0] - wl], b, [b[-1] + wr]])
     hh = np.concatenate([[hl], h, [hr]])
     return bb, hh
@@ -352,3 +356,4 @@ def switching_kick(u, a0, left, right, limit, duration, held=None, iterations=20
         if not wrong.any():
             return f, theta
         theta = np.where(wrong, 0.0, theta)
+

@@ -30,9 +30,8 @@ restores the published scheme for the first three)
 * A free margin never moves faster than the escape speed of the material behind it,
   u_M <= u + 2 sqrt(beta h) at the inner node (Riemann invariant of the dry-bed
   problem), so a finite-depth edge runs at the dam-break speed.
-* Earth pressure at zero strain rate is a threshold like Coulomb friction: a cell
-  takes K_act if it stretches over the kick, K_pass if it shrinks, and any K in
-  between that keeps it rigid otherwise (solved per kick).
+* Earth pressure by the strain rate the kick produces: a cell takes K_pass only if
+  it shrinks over the kick even with K_pass, K_act otherwise (`switching_kick`).
 * Boundaries follow one rule for every backend (docs/lagrangian.md, "Boundaries").
 
 Coulomb friction is a threshold on each kick: it reduces |u| by at most the kick's
@@ -47,7 +46,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import SceneError, SimulationFailed
+from ..errors import SceneError, SimulationFailed, StepRejected
 from ..keys import Key
 from .base import Backend, Observation
 from .chain import (EXTRAPOLATED, FREE, OPEN, WALL, ZERO_GRADIENT, Ends, active_cells, kick, margin_depth,
@@ -126,6 +125,7 @@ class Lagrangian(Backend):
         self.viscosity = float(o["viscosity"] or 0.0)
         self.paper = bool(o["paper_scheme"])
         self.q = 0.0 if self.paper else float(o["shock_viscosity"])
+        self._controlled = o["dt"] is None and not self.paper
         lo, hi = p.initial.support
         lo, hi = max(lo, p.x_min), min(hi, p.x_max)
         if not hi > lo:
@@ -140,6 +140,23 @@ class Lagrangian(Backend):
         volume = np.asarray(hint, dtype=float)
         if not volume.sum() > 0.0:
             raise SceneError("release", "holds no material (zero thickness everywhere)")
+        # The chain spans the material only: empty cells at its ends (a table whose
+        # first or last points have h = 0) would be margins with nothing in them.
+        wet = np.flatnonzero(volume > 0.0)
+        if wet[0] > 0 or wet[-1] < self.cells - 1:
+            lo, hi = float(b0[wet[0]]), float(b0[wet[-1] + 1])
+            self.support = (lo, hi)
+            b0 = np.linspace(lo, hi, self.cells + 1)
+            volume = np.asarray(p.initial.integrals(b0)[0], dtype=float)
+        # One body only: empty cells inside the chain have no mass and no margins, and
+        # the nodes next to them are not margins either, so such cells close up or
+        # blow apart (the step collapsed).  Refused before the run.
+        empty = np.flatnonzero(~(volume > 0.0))
+        if empty.size:
+            j = int(empty[0])
+            raise SceneError(
+                "release", f"holds separate bodies (no material between x = {b0[j]:.6g} and "
+                f"{b0[j + 1]:.6g}): the lagrangian solver moves one body; use noc or noc-ft")
         # Each side: how the domain boundary acts ("wall", "open": material may leave,
         # nothing enters; "inflow": material enters) and the chain's end kind at t = 0.
         # The material goes on beyond an end where it reaches it at a finite depth (a
@@ -198,6 +215,7 @@ class Lagrangian(Backend):
         self.total = float(self.volume.sum())
         self._grid_edges = p.edges
         self._grid_cache = None
+        self._volume_cache = None
         #: Volume outside the domain at t = 0 (the inflow material).
         self._outside0 = {"left": float(vl.sum()), "right": float(vr.sum())}
 
@@ -248,6 +266,17 @@ class Lagrangian(Backend):
             b[0], u_half[0], left = p.x_min, 0.0, WALL
         if self.side["right"] == "wall" and right == FREE and b[-1] >= p.x_max:
             b[-1], u_half[-1], right = p.x_max, 0.0, WALL
+        # The step length comes from the lagged velocities; a kick that closes a cell
+        # far faster (a fast impact on a wall: the cell against it is compressed
+        # before its pressure can answer) would invert it, and a margin that reaches a wall is put on
+        # it with the nodes behind it possibly beyond.  Such a step is taken again,
+        # shorter: no cell loses more than half its width in one step.  (Not with a
+        # fixed `dt` or the published scheme: their steps are the user's.)
+        w0, w1 = np.diff(state.b), np.diff(b)
+        if self._controlled and np.any(w1 < 0.5 * w0):
+            j = int(np.argmin(w1 / w0))
+            raise StepRejected(0.5 * dt, f"material cell {j + 1} would close by more than half "
+                                          f"in one step (x = {0.5 * (b[j] + b[j + 1]):.6g})")
         # Material that went on beyond an open end and has come inside now has an
         # edge next to vacuum: a margin.
         if self.side["left"] == "open" and left in (ZERO_GRADIENT, EXTRAPOLATED) and b[0] > p.x_min:
@@ -256,37 +285,66 @@ class Lagrangian(Backend):
             right = FREE
         return LagrangianState(b, u_half, float(dt), left, right)
 
+    def _volumes(self, state):
+        """The chain cut at the open ends, h on the grid and the volume that crossed each end.
+
+        Computed once per state.  Needs no velocities (the cut does not depend on
+        them), so the driver's budget, which asks every step, costs no extra kick.
+
+        Returns
+        -------
+        b, volume, ends, slopes, h, inflow_left, inflow_right
+            The chain inside the domain, its node values of h (None for the
+            piecewise-constant output), the cell averages on the grid and the volume
+            that has crossed each end.
+        """
+        cached = self._volume_cache
+        if cached is not None and cached[0] is state:
+            return cached[1]
+        p = self.problem
+        b, _, volume, ends, gone = cut_at_open_ends(state.b, state.u, self.volume, Ends(state.left, state.right),
+                                                    p.x_min, p.x_max, self.side["left"] == "open",
+                                                    self.side["right"] == "open")
+        edges = self._grid_edges
+        hn = None
+        if volume.size == 0:
+            hint = np.zeros(p.cells)
+            below = above = 0.0
+        elif self.paper:
+            hint, below, above = remap(b, volume / np.diff(b), edges)
+        else:
+            hn = reconstruct(b, volume / np.diff(b), ends)
+            hint, below, above = remap_hermite(b, volume, hn, edges)
+        # F is monotone, so only rounding could make a difference negative.
+        hint = np.maximum(hint, 0.0)
+        result = (b, volume, ends, hn, hint / p.dx, self._outside0["left"] - below - gone["left"],
+                  self._outside0["right"] - above - gone["right"])
+        self._volume_cache = (state, result)
+        return result
+
     def _gridded(self, state):
         """The state on the grid as `observe` reports it, computed once per state.
 
-        Returns b, h, m, inflow_left, inflow_right: the chain inside the domain, the
-        cell averages on the grid and the volume that has crossed each end (the
-        driver's budget and the per-step accumulators ask for these every step).
+        Returns b, volume, u0, h, m, inflow_left, inflow_right: the chain inside the
+        domain, the velocities at t^n, the cell averages on the grid and the volume
+        that has crossed each end.
         """
         cached = self._grid_cache
         if cached is not None and cached[0] is state:
             return cached[1]
         p = self.problem
+        b, volume, ends, hn, h, inflow_left, inflow_right = self._volumes(state)
         u0 = self.synchronised(state)
-        b, u, volume, ends, gone = cut_at_open_ends(state.b, u0, self.volume, Ends(state.left, state.right),
-                                                    p.x_min, p.x_max, self.side["left"] == "open",
-                                                    self.side["right"] == "open")
-        edges = self._grid_edges
+        _, u, _, _, _ = cut_at_open_ends(state.b, u0, self.volume, Ends(state.left, state.right),
+                                         p.x_min, p.x_max, self.side["left"] == "open",
+                                         self.side["right"] == "open")
         if volume.size == 0:
-            hint = mint = np.zeros(p.cells)
-            below = above = 0.0
+            mint = np.zeros(p.cells)
         elif self.paper:
-            h = volume / np.diff(b)
-            hint, below, above = remap(b, h, edges)
-            mint, _, _ = remap(b, h * 0.5 * (u[:-1] + u[1:]), edges)
+            mint, _, _ = remap(b, volume / np.diff(b) * 0.5 * (u[:-1] + u[1:]), self._grid_edges)
         else:
-            hn = reconstruct(b, volume / np.diff(b), ends)
-            hint, below, above = remap_hermite(b, volume, hn, edges)
-            mint = momentum_on_grid(b, volume, hn, u, edges)
-        # F is monotone, so only rounding could make a difference negative.
-        hint = np.maximum(hint, 0.0)
-        result = (b, volume, u0, hint / p.dx, mint / p.dx, self._outside0["left"] - below - gone["left"],
-                  self._outside0["right"] - above - gone["right"])
+            mint = momentum_on_grid(b, volume, hn, u, self._grid_edges)
+        result = (b, volume, u0, h, mint / p.dx, inflow_left, inflow_right)
         self._grid_cache = (state, result)
         return result
 
@@ -308,7 +366,7 @@ class Lagrangian(Backend):
                            native=native)
 
     def boundary_volumes(self, state):
-        return self._gridded(state)[5:7]
+        return self._volumes(state)[5:7]
 
     def grid_state(self, state):
         return self._gridded(state)[3:5]
