@@ -1,5 +1,5 @@
 """The Lagrangian backend at the end of a flow (issue 24, item 6; docs/lagrangian.md):
-bodies that leave through an open end, separate bodies."""
+bodies that leave through an open end, separate bodies, and the earth-pressure kick."""
 
 import pathlib
 
@@ -9,6 +9,7 @@ import pytest
 import avaflow1d
 from avaflow1d.errors import SceneError
 from avaflow1d.scene import load_scene, load_scene_dict
+from avaflow1d.solvers.chain import _tridiagonal, reactive_kick, switching_kick
 from scenes import scene_doc
 
 SCENES = pathlib.Path(__file__).parent / "data" / "lagrangian_end"
@@ -54,3 +55,30 @@ def tomllib_load(path):
     import tomllib
 
     return tomllib.loads(path.read_text(encoding="utf-8"))
+
+
+def test_reactive_kick_holds_a_cell_rigid_between_the_two_pressures():
+    """Two cells, the middle node pushed right so that the left cell stretches with
+    K_pass and shrinks with K_act: its K is the one that keeps it rigid."""
+    u = np.ones(3)
+    a0 = np.array([0.0, -1.0, 0.0])        # K_act alone: cell 0 shrinks
+    left = np.array([0.0, 2.0, 0.0])       # K_pass in cell 0 pushes node 1 right
+    right = np.array([0.0, 0.0, 0.0])
+    new, theta = reactive_kick(u, a0, left, right, None, 0.1)
+    assert theta[0] == pytest.approx(0.5)
+    assert new[1] - new[0] == pytest.approx(0.0, abs=1e-15)
+    # The two-valued rule takes K_act there, and the cell shrinks.
+    new2, theta2 = switching_kick(u, a0, left, right, None, 0.1)
+    assert theta2[0] == 0.0 and new2[1] < new2[0]
+
+
+def test_tridiagonal_solve():
+    rng = np.random.default_rng(3)
+    n = 9
+    a, c, d = rng.normal(size=n), rng.normal(size=n), rng.normal(size=n)
+    b = 4.0 + rng.random(n)
+    A = np.diag(b) + np.diag(a[1:], -1) + np.diag(c[:-1], 1)
+    np.testing.assert_allclose(_tridiagonal(a, b, c, d), np.linalg.solve(A, d), rtol=1e-13, atol=1e-14)
+    assert _tridiagonal(np.zeros(2), np.zeros(2), np.zeros(2), np.ones(2)) is None
+
+

@@ -18,7 +18,7 @@ from .noc import resistance, threshold_friction
 
 __all__ = ["FREE", "WALL", "ZERO_GRADIENT", "EXTRAPOLATED", "OPEN", "Ends", "active_cells",
            "margin_slope", "margin_depth", "node_gradients", "node_thickness", "pressure_terms", "kick",
-           "switching_kick"]
+           "switching_kick", "reactive_kick"]
 
 #: Relative size below which a velocity difference counts as zero (choice of K).
 _ROUNDING = 1e-10
@@ -357,3 +357,145 @@ def switching_kick(u, a0, left, right, limit, duration, held=None, iterations=20
             return f, theta
         theta = np.where(wrong, 0.0, theta)
 
+
+def _tridiagonal(sub, diag, sup, rhs):
+    """Solve a tridiagonal system by elimination without pivoting (Thomas).
+
+    Parameters
+    ----------
+    sub, diag, sup, rhs : ndarray, shape (n,)
+        Row j reads sub[j] x[j-1] + diag[j] x[j] + sup[j] x[j+1] = rhs[j]
+        (sub[0] and sup[-1] are not used).
+
+    Returns
+    -------
+    ndarray or None
+        None where a pivot vanishes or the result is not finite (the caller keeps
+        its last iterate).
+    """
+    n = len(diag)
+    c = np.empty(n)
+    d = np.empty(n)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        pivot = diag[0]
+        if pivot == 0.0:
+            return None
+        c[0], d[0] = sup[0] / pivot, rhs[0] / pivot
+        for j in range(1, n):
+            pivot = diag[j] - sub[j] * c[j - 1]
+            if pivot == 0.0:
+                return None
+            c[j] = sup[j] / pivot
+            d[j] = (rhs[j] - sub[j] * d[j - 1]) / pivot
+        for j in range(n - 2, -1, -1):
+            d[j] -= c[j] * d[j + 1]
+    if not np.all(np.isfinite(d)):
+        return None
+    return d
+
+
+def reactive_kick(u, a0, left, right, limit, duration, held=None, start=None, iterations=40):
+    """One kick with each cell's K anywhere in [K_act, K_pass] that its strain rate allows.
+
+    Earth pressure as a threshold, like Coulomb friction: a cell that shrinks over the
+    kick even with K_pass takes K_pass, one that stretches even with K_act takes K_act,
+    and a cell in between takes the K that keeps it rigid over the kick (zero strain
+    rate).  This is the limit noc's switching by the sign of du/dx reaches in such a
+    cell (it alternates between K_act and K_pass), so the deposit behind a stopping
+    front is held by the same pressure.  Not used by the backend yet: with it the
+    problem-3 front is noc's, but deposits held by a wall on a slope steeper than
+    delta creep (docs/lagrangian.md, "Problem 3").
+
+    Parameters
+    ----------
+    u : ndarray, shape (N + 1,)
+    a0, left, right : ndarray, shape (N + 1,)
+        `pressure_terms`.
+    limit : ndarray or None
+    duration : float
+    held : ndarray of bool, shape (N,), optional
+        Cells that keep K_act whatever the kick does (material at rest: noc's k_rest).
+    start : ndarray, shape (N,), optional
+        First guess of theta (e.g. `switching_kick`'s).
+    iterations : int
+        Upper bound of the active-set iteration.
+
+    Returns
+    -------
+    u_new : ndarray, shape (N + 1,)
+    theta : ndarray, shape (N,)
+        The share of K_pass in each cell's K, in [0, 1].
+
+    Notes
+    -----
+    The strain e_j = v_{j+1} - v_j after friction is piecewise linear and
+    non-decreasing in theta_j.  Each iteration classes the cells (K_pass, K_act, or
+    rigid) at the current theta and solves the rigid cells' linearised e = 0, a
+    tridiagonal system, with the other cells' theta fixed; it stops when the classes
+    (and which nodes friction holds) repeat.  Should it not settle, the last theta (in
+    [0, 1], so a pressure between the two bounds) is used.
+    """
+    n = len(u) - 1
+    r = np.zeros_like(u) if limit is None else duration * limit
+    base = u + duration * a0
+    ql = duration * left
+    qr = duration * right
+    theta = np.zeros(n) if start is None else np.clip(np.asarray(start, dtype=float), 0.0, 1.0)
+    free_ok = np.ones(n, dtype=bool) if held is None else ~held
+
+    def trial(th):
+        v = base.copy()
+        v[1:] += ql[1:] * th
+        v[:-1] += qr[:-1] * th
+        return v
+
+    previous = None
+    for _ in range(iterations):
+        t = trial(theta)
+        moving = np.abs(t) > r
+        mu = moving.astype(float)
+        e = np.diff(np.where(moving, t - np.sign(t) * r, 0.0))
+        # d e_j / d theta_j, theta_{j+1}, theta_{j-1} where friction does not hold the node.
+        diag = mu[1:] * ql[1:] - mu[:-1] * qr[:-1]
+        sup = np.zeros(n)
+        sub = np.zeros(n)
+        sup[:-1] = mu[1:-1] * qr[1:-1]
+        sub[1:] = -mu[1:-1] * ql[1:-1]
+        e1 = e + diag * (1.0 - theta)
+        e0 = e - diag * theta
+        kind = np.where(e1 < 0.0, 1, np.where(e0 >= 0.0, 0, 2))
+        kind = np.where(free_ok, kind, 0)
+        # A cell whose K does not move its nodes (both held by friction) has no rigid
+        # value to solve for: the sign of its strain decides.
+        kind = np.where((kind == 2) & ~(diag > 0.0), np.where(e < 0.0, 1, 0), kind)
+        key = (kind.tobytes(), moving.tobytes())
+        if key == previous:
+            break
+        previous = key
+        rigid = kind == 2
+        fixed = np.where(kind == 1, 1.0, 0.0)
+        if not rigid.any():
+            theta = fixed
+            continue
+        # Linearised at the current theta: e = lin + sub theta_{j-1} + diag theta_j + sup theta_{j+1}.
+        lin = e - diag * theta
+        lin[:-1] -= sup[:-1] * theta[1:]
+        lin[1:] -= sub[1:] * theta[:-1]
+        # Only the rigid cells are unknowns (usually a few runs of them): the other
+        # cells' fixed theta goes to the right-hand side.
+        idx = np.flatnonzero(rigid)
+        rhs = -lin[idx]
+        before = np.zeros(len(idx), dtype=bool)
+        before[1:] = np.diff(idx) == 1
+        after = np.zeros(len(idx), dtype=bool)
+        after[:-1] = before[1:]
+        lo = idx > 0
+        rhs[lo & ~before] -= sub[idx[lo & ~before]] * fixed[idx[lo & ~before] - 1]
+        hi = idx < n - 1
+        rhs[hi & ~after] -= sup[idx[hi & ~after]] * fixed[idx[hi & ~after] + 1]
+        solved = _tridiagonal(np.where(before, sub[idx], 0.0), diag[idx], np.where(after, sup[idx], 0.0), rhs)
+        if solved is None:
+            break
+        theta = fixed.copy()
+        theta[idx] = np.clip(solved, 0.0, 1.0)
+    return _threshold(trial(theta), r), theta

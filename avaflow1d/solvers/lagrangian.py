@@ -31,7 +31,8 @@ restores the published scheme for the first three)
   u_M <= u + 2 sqrt(beta h) at the inner node (Riemann invariant of the dry-bed
   problem), so a finite-depth edge runs at the dam-break speed.
 * Earth pressure by the strain rate the kick produces: a cell takes K_pass only if
-  it shrinks over the kick even with K_pass, K_act otherwise (`switching_kick`).
+  it shrinks over the kick even with K_pass, K_act otherwise (`switching_kick`).  `chain.reactive_kick`, any K in between
+  that keeps such a cell rigid, is not used yet (docs/lagrangian.md, "Problem 3").
 * Boundaries follow one rule for every backend (docs/lagrangian.md, "Boundaries").
 
 Coulomb friction is a threshold on each kick: it reduces |u| by at most the kick's
