@@ -12,7 +12,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import avaflow1d
-from avaflow1d.errors import SimulationFailed
+from avaflow1d.errors import SceneError, SimulationFailed
 from avaflow1d.scene import load_scene_dict
 from avaflow1d.solvers import solvers
 from scenes import CAP, scene_doc
@@ -135,6 +135,12 @@ def test_two_caps_collide(solver):
                     topography__inclination=0.0, material__basal_friction=10.0,
                     material__internal_friction=20.0, output__times=[0.0, 1.0, 3.0])
     doc["release"] = table_release(x, h, u)
+    if solver == "lagrangian":
+        # It moves one body: separate ones are refused before the run with one line
+        # (issue 24; before, the empty cells between them closed mid-run).
+        with pytest.raises(SceneError, match=r"^release: holds separate bodies"):
+            run(doc, solver)
+        return
     ds = run_with_shocks(doc, solver)
     assert_sane(ds)
 

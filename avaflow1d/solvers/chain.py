@@ -464,16 +464,18 @@ def reactive_kick(u, a0, left, right, limit, duration, held=None, start=None, it
         e1 = e + diag * (1.0 - theta)
         e0 = e - diag * theta
         kind = np.where(e1 < 0.0, 1, np.where(e0 >= 0.0, 0, 2))
+        # A cell whose K does not move its nodes (both held by friction) and that does
+        # not deform is rigid at the K it has: keep it (3).  Reclassing it by the sign
+        # of its zero strain (K_act) would set its nodes moving again, and the
+        # iteration would alternate without settling.
+        kind = np.where(~(diag > 0.0) & (e == 0.0), 3, kind)
         kind = np.where(free_ok, kind, 0)
-        # A cell whose K does not move its nodes (both held by friction) has no rigid
-        # value to solve for: the sign of its strain decides.
-        kind = np.where((kind == 2) & ~(diag > 0.0), np.where(e < 0.0, 1, 0), kind)
         key = (kind.tobytes(), moving.tobytes())
         if key == previous:
             break
         previous = key
         rigid = kind == 2
-        fixed = np.where(kind == 1, 1.0, 0.0)
+        fixed = np.where(kind == 1, 1.0, np.where(kind == 3, theta, 0.0))
         if not rigid.any():
             theta = fixed
             continue
