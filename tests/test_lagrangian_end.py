@@ -33,6 +33,20 @@ def test_a_cap_leaving_through_an_open_end_runs_to_its_end(name):
     assert np.all(ds.x_front.values[inside] <= 30.0)
 
 
+def test_a_fast_impact_on_a_wall_runs_to_its_end():
+    """A cap at u = 6 into a downslope wall: before, 'material cell 42 inverted' at
+    t = 1.125 (the step length came from the lagged velocities); now the step that
+    would close a cell by more than half is taken again, shorter."""
+    ds = avaflow1d.run(load_scene(SCENES / "wall_impact.toml"))
+    assert ds.attrs["run_status"] == "success", ds.attrs["run_message"]
+    assert float(ds.time[-1]) == 1.5
+    nodes = ds.node_x.values
+    assert np.all(np.diff(nodes, axis=1) > 0.0) and np.all(nodes <= 20.0)
+    assert float(ds.x_front[-1]) == 20.0            # it piles against the wall
+    np.testing.assert_array_equal(ds.mass_inflow_right.values, 0.0)
+    np.testing.assert_allclose(ds.mass.values, 4.0, rtol=1e-13)
+
+
 def test_separate_bodies_are_refused_up_front():
     """Before: 'the time step collapsed' at t = 0.53 (the empty cells between them closed)."""
     with pytest.raises(SceneError, match=r"^release: holds separate bodies .*use noc or noc-ft$"):
