@@ -396,15 +396,17 @@ def test_walls_hold_the_end_boundaries():
                     release__left_u=0.0, release__right_h=0.5, release__right_u=0.0,
                     release__position=18.0, topography__inclination=0.0, material__basal_friction=20.0,
                     material__internal_friction=30.0, solver__name="lagrangian",
-                    solver__reconstruction=None, output__times=[0.0, 0.5, 2.0])
+                    solver__reconstruction=None, output__times=[0.0, 0.5, 5.0])
     ds = avaflow1d.run(load_scene_dict(doc))
     np.testing.assert_array_equal(ds.node_x.values[:, [0, -1]], [[0.0, 36.0]] * 3)
     assert np.all(ds.node_u.values[:, [0, -1]] == 0.0)
     np.testing.assert_allclose(ds.mass.values, ds.mass.values[0], rtol=1e-13)
-    # The step slumps, then friction holds it (as noc: at rest before t = 2; the
-    # published scheme still creeps there, max |u| 0.05).
+    # The step slumps, then friction holds it (noc: at rest before t = 2; the
+    # published scheme still creeps there, max |u| 0.05).  At rest before t = 5: with
+    # the K in between (issue 24) three nodes at the step relax for longer (max |u|
+    # 0.007 at t = 2, 0.005 at t = 3); at rest before t = 2 with K_act or K_pass only.
     assert float(abs(ds.node_u.sel(time=0.5)).max()) > 0.01
-    assert np.all(ds.node_u.sel(time=2.0).values == 0.0)
+    assert np.all(ds.node_u.sel(time=5.0).values == 0.0)
 
 
 # -- a finite-depth edge: Ritter's dam break -------------------------------------------
@@ -501,7 +503,10 @@ def test_a_wall_the_release_does_not_touch_stops_the_material():
     assert list(ds.x_front.values[2:]) == [300.0, 300.0]
     np.testing.assert_array_equal(ds.mass_inflow_right.values, 0.0)
     np.testing.assert_allclose(ds.mass.values, 120.0, rtol=1e-13)
-    assert float(ds.h.isel(time=-1).max()) > 1.5 * float(ds.h.isel(time=0).max())   # it piles
+    # It piles: noc (MC) reaches 5.92 / 5.64 m at 100 / 800 cells, 1.3 h0; this
+    # backend 6.60 m since cells that neither shrink with K_pass nor stretch with
+    # K_act take the K in between (issue 24; more than 1.5 h0 before, with K_act).
+    assert float(ds.h.isel(time=-1).max()) > 1.3 * float(ds.h.isel(time=0).max())
 
 
 def test_a_crossing_of_a_wall_stops_the_run():

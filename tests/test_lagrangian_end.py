@@ -10,9 +10,25 @@ import avaflow1d
 from avaflow1d.errors import SceneError
 from avaflow1d.scene import load_scene, load_scene_dict
 from avaflow1d.solvers.chain import _tridiagonal, reactive_kick, switching_kick
-from scenes import scene_doc
+from scenes import CONFIGS, scene_doc
 
 SCENES = pathlib.Path(__file__).parent / "data" / "lagrangian_end"
+
+#: noc (MC) on problem 3 at 3600 grid cells, deposit at t = 45 (front and tail: the
+#: outermost x with h >= 1e-3 h0, interpolated); at 900 / 1800 cells 31.512 / 31.490
+#: and 22.044 / 22.031.  Release centre 4: travel 27.48.
+P3_FRONT, P3_TAIL, P3_TRAVEL = 31.4809, 22.0535, 27.4809
+
+
+def deposit_edges(ds, h0):
+    """Outermost x with h >= 1e-3 h0 at the last output, interpolated between centres."""
+    x, h = ds.x.values, ds.h.isel(time=-1).values
+    thr = 1e-3 * h0
+    wet = np.flatnonzero(h >= thr)
+    i, k = wet[0], wet[-1]
+    tail = x[i - 1] + (thr - h[i - 1]) * (x[i] - x[i - 1]) / (h[i] - h[i - 1])
+    front = x[k] + (thr - h[k]) * (x[k + 1] - x[k]) / (h[k + 1] - h[k])
+    return front, tail
 
 @pytest.mark.parametrize("name", ["cap_out_outflow", "cap_out_free"])
 def test_a_cap_leaving_through_an_open_end_runs_to_its_end(name):
@@ -96,3 +112,19 @@ def test_tridiagonal_solve():
     assert _tridiagonal(np.zeros(2), np.zeros(2), np.zeros(2), np.ones(2)) is None
 
 
+@pytest.mark.parametrize("cells, front, tail", [(40, 31.3184, 21.8391), (80, 31.3444, 22.1275)])
+def test_problem3_deposit_is_noc_s(cells, front, tail):
+    """K in between (issue 24).  Before, with K_act or K_pass only: front 30.08 / 29.59 /
+    29.44 at 40 / 80 / 160 material cells, 6-7 % of the travel short of noc's; now
+    31.32 / 31.34 / 31.44 (tail 21.84 / 22.13 / 22.34: 0.8 / 0.3 / 1.0 %)."""
+    import tomllib
+
+    doc = scene_doc(tomllib.loads((CONFIGS / "runout.toml").read_text(encoding="utf-8")), domain__cells=1800)
+    doc["output"] = {"times": [0.0, 45.0]}
+    doc["solver"] = {"name": "lagrangian", "cfl": 0.4, "cells": cells}
+    ds = avaflow1d.run(load_scene_dict(doc))
+    f, t = deposit_edges(ds, 1.0)
+    assert (f, t) == (pytest.approx(front, abs=2e-3), pytest.approx(tail, abs=2e-3))
+    assert abs(f - P3_FRONT) < 0.01 * P3_TRAVEL and abs(t - P3_TAIL) < 0.01 * P3_TRAVEL
+    np.testing.assert_array_equal(ds.node_u.isel(time=-1).values, 0.0)     # at rest, exactly
+    assert float(ds.mass[-1]) == pytest.approx(float(ds.mass[0]), rel=1e-13)

@@ -402,9 +402,7 @@ def reactive_kick(u, a0, left, right, limit, duration, held=None, start=None, it
     and a cell in between takes the K that keeps it rigid over the kick (zero strain
     rate).  This is the limit noc's switching by the sign of du/dx reaches in such a
     cell (it alternates between K_act and K_pass), so the deposit behind a stopping
-    front is held by the same pressure.  Not used by the backend yet: with it the
-    problem-3 front is noc's, but deposits held by a wall on a slope steeper than
-    delta creep (docs/lagrangian.md, "Problem 3").
+    front is held by the same pressure (docs/lagrangian.md, "Problem 3").
 
     Parameters
     ----------
@@ -414,9 +412,9 @@ def reactive_kick(u, a0, left, right, limit, duration, held=None, start=None, it
     limit : ndarray or None
     duration : float
     held : ndarray of bool, shape (N,), optional
-        Cells that keep K_act whatever the kick does (material at rest: noc's k_rest).
+        Cells that keep their `start` value whatever the kick does (material at rest).
     start : ndarray, shape (N,), optional
-        First guess of theta (e.g. `switching_kick`'s).
+        First guess of theta (e.g. `switching_kick`'s); the value of the held cells.
     iterations : int
         Upper bound of the active-set iteration.
 
@@ -469,7 +467,7 @@ def reactive_kick(u, a0, left, right, limit, duration, held=None, start=None, it
         # of its zero strain (K_act) would set its nodes moving again, and the
         # iteration would alternate without settling.
         kind = np.where(~(diag > 0.0) & (e == 0.0), 3, kind)
-        kind = np.where(free_ok, kind, 0)
+        kind = np.where(free_ok, kind, 3)
         key = (kind.tobytes(), moving.tobytes())
         if key == previous:
             break

@@ -31,8 +31,8 @@ restores the published scheme for the first three)
   u_M <= u + 2 sqrt(beta h) at the inner node (Riemann invariant of the dry-bed
   problem), so a finite-depth edge runs at the dam-break speed.
 * Earth pressure by the strain rate the kick produces: a cell takes K_pass only if
-  it shrinks over the kick even with K_pass, K_act otherwise (`switching_kick`).  `chain.reactive_kick`, any K in between
-  that keeps such a cell rigid, is not used yet (docs/lagrangian.md, "Problem 3").
+  it shrinks over the kick even with K_pass, K_act otherwise (`switching_kick`), and a cell in between the K that keeps it
+  rigid (`reactive_kick`); a cell at rest keeps the K it came to rest with.
 * Boundaries follow one rule for every backend (docs/lagrangian.md, "Boundaries").
 
 Coulomb friction is a threshold on each kick: it reduces |u| by at most the kick's
@@ -51,7 +51,8 @@ from ..errors import SceneError, SimulationFailed, StepRejected
 from ..keys import Key
 from .base import Backend, Observation
 from .chain import (EXTRAPOLATED, FREE, OPEN, WALL, ZERO_GRADIENT, Ends, active_cells, kick, margin_depth,
-                    margin_slope, node_gradients, node_thickness, pressure_terms, switching_kick)
+                    margin_slope, node_gradients, node_thickness, pressure_terms, reactive_kick,
+                    switching_kick)
 from .chain_grid import cut_at_open_ends, momentum_on_grid, profile, reconstruct, remap, remap_hermite
 from .noc import resistance
 
@@ -78,6 +79,9 @@ class LagrangianState:
         Length of the previous step (0 at t = 0, where u is u^0).
     left, right : str
         End kinds of the chain (FREE, WALL, ZERO_GRADIENT, EXTRAPOLATED).
+    theta : ndarray, shape (N,), optional
+        Each cell's share of K_pass in the last step's kick (None: K_act everywhere,
+        as at t = 0).  A cell at rest keeps it (`Lagrangian._kick`).
     """
 
     b: np.ndarray
@@ -85,6 +89,7 @@ class LagrangianState:
     lag: float = 0.0
     left: str = FREE
     right: str = FREE
+    theta: np.ndarray | None = None
 
 
 class Lagrangian(Backend):
@@ -260,7 +265,7 @@ class Lagrangian(Backend):
     def step(self, state, dt):
         p = self.problem
         left, right = self._released(state)
-        u_half = self._kick(state.b, state.u, 0.5 * (state.lag + dt), left, right)
+        u_half, theta = self._kick(state.b, state.u, 0.5 * (state.lag + dt), left, right, state.theta)
         b = state.b + dt * u_half
         # A margin that reaches a wall stops on it (the material piles against it).
         if self.side["left"] == "wall" and left == FREE and b[0] <= p.x_min:
@@ -284,7 +289,7 @@ class Lagrangian(Backend):
             left = FREE
         if self.side["right"] == "open" and right in (ZERO_GRADIENT, EXTRAPOLATED) and b[-1] < p.x_max:
             right = FREE
-        return LagrangianState(b, u_half, float(dt), left, right)
+        return LagrangianState(b, u_half, float(dt), left, right, theta)
 
     def _volumes(self, state):
         """The chain cut at the open ends, h on the grid and the volume that crossed each end.
@@ -430,7 +435,7 @@ class Lagrangian(Backend):
         """Node velocities at t^n: the closing half kick of the last step."""
         if state.lag == 0.0:
             return state.u.copy()
-        return self._kick(state.b, state.u, 0.5 * state.lag, state.left, state.right)
+        return self._kick(state.b, state.u, 0.5 * state.lag, state.left, state.right, state.theta)[0]
 
     def _released(self, state):
         """End kinds for the next kick: a node held on a wall lets go when it would move off it.
@@ -462,7 +467,12 @@ class Lagrangian(Backend):
                     right = FREE
         return left, right
 
-    def _kick(self, b, u, duration, left, right):
+    def _kick(self, b, u, duration, left, right, resting_theta=None):
+        """Node velocities after a kick of `duration`, and each cell's share of K_pass.
+
+        `resting_theta` is the previous kick's K of each cell, which a cell whose two
+        nodes are at rest keeps.
+        """
         p = self.problem
         ends = Ends(left, right)
         coef_b = self.physics.coefficients(b)
@@ -497,6 +507,16 @@ class Lagrangian(Backend):
             # A cell whose material is at rest takes K_act, as noc's default k_rest.
             held = (u[1:] == 0.0) & (u[:-1] == 0.0)
             new, theta = switching_kick(u, a0, dl, dr, limit, duration, held)
+            # K_pass where a cell shrinks even with it, K_act where it stretches even
+            # with K_act, and in between the K that keeps it rigid (`reactive_kick`).
+            # With the two bounds only, cells behind a stopping front took K_act and
+            # problem 3's deposit came out 7 % of its travel short of noc's.  A cell
+            # at rest keeps the K it came to rest with: the pressure that holds a pile
+            # (giving it K_act, as noc's k_rest, let a pile held by a wall on a slope
+            # steeper than delta slide again once it stopped, and creep); a release
+            # at rest starts with K_act everywhere, so a step still slumps as noc's.
+            kept = np.zeros(len(theta)) if resting_theta is None else resting_theta
+            new, theta = reactive_kick(u, a0, dl, dr, limit, duration, held, np.where(held, kept, theta))
         else:
             theta = passive if coef_b.switching else np.zeros(len(b) - 1)
             accel = a0.copy()
@@ -529,7 +549,7 @@ class Lagrangian(Backend):
                 if t > 0.0 and (1.0 - t) * new[j] + t * new[j + 1] < 0.0:
                     new[j + 1] = -(1.0 - t) * new[j] / t
                 new[j + 1:] = np.maximum.accumulate(new[j + 1:])
-        return new
+        return new, np.asarray(theta, dtype=float).copy()
 
     def _escape_speed(self, b, u, coef_b, theta, ends):
         """Free margins no faster than u + 2 sqrt(beta h) at the inner node (front; tail mirrored)."""
