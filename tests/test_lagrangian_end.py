@@ -128,3 +128,19 @@ def test_problem3_deposit_is_noc_s(cells, front, tail):
     assert abs(f - P3_FRONT) < 0.01 * P3_TRAVEL and abs(t - P3_TAIL) < 0.01 * P3_TRAVEL
     np.testing.assert_array_equal(ds.node_u.isel(time=-1).values, 0.0)     # at rest, exactly
     assert float(ds.mass[-1]) == pytest.approx(float(ds.mass[0]), rel=1e-13)
+
+
+def test_a_block_stretching_on_a_slope_steeper_than_delta_reports_margins_at_material():
+    """35 deg > delta = 20 deg, a block with 1 cm tapers (20 material cells, the front
+    cell 11 m long at t = 15): it runs to its end, and the reported tail and front are
+    within 3 grid cells of the 1e-3 h0 contour (measured: 0.25-0.5 m at the tail, up to
+    1.3 m at the front, where h falls to 0 over the last cell)."""
+    ds = avaflow1d.run(load_scene(SCENES / "stretching_block.toml"))
+    assert ds.attrs["run_status"] == "success", ds.attrs["run_message"]
+    np.testing.assert_allclose(ds.mass.values, 10.0, rtol=1e-13)
+    x = ds.x.values
+    dx = x[1] - x[0]
+    for i in range(len(ds.time)):
+        wet = x[ds.h.isel(time=i).values >= 1e-3]
+        assert abs(float(ds.x_tail[i]) - wet[0]) <= 3 * dx
+        assert abs(float(ds.x_front[i]) - wet[-1]) <= 3 * dx
