@@ -30,9 +30,9 @@ restores the published scheme for the first three)
 * A free margin never moves faster than the escape speed of the material behind it,
   u_M <= u + 2 sqrt(beta h) at the inner node (Riemann invariant of the dry-bed
   problem), so a finite-depth edge runs at the dam-break speed.
-* Earth pressure at zero strain rate is a threshold like Coulomb friction: a cell
-  takes K_act if it stretches over the kick, K_pass if it shrinks, and any K in
-  between that keeps it rigid otherwise (solved per kick).
+* Earth pressure by the strain rate the kick produces: a cell takes K_pass only if
+  it shrinks over the kick even with K_pass, K_act otherwise (`switching_kick`), and a cell in between the K that keeps it
+  rigid (`reactive_kick`); a cell at rest keeps the K it came to rest with.
 * Boundaries follow one rule for every backend (docs/lagrangian.md, "Boundaries").
 
 Coulomb friction is a threshold on each kick: it reduces |u| by at most the kick's
@@ -47,11 +47,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import SceneError, SimulationFailed
+from ..errors import SceneError, SimulationFailed, StepRejected
 from ..keys import Key
 from .base import Backend, Observation
 from .chain import (EXTRAPOLATED, FREE, OPEN, WALL, ZERO_GRADIENT, Ends, active_cells, kick, margin_depth,
-                    margin_slope, node_gradients, node_thickness, pressure_terms, switching_kick)
+                    margin_slope, node_gradients, node_thickness, pressure_terms, reactive_kick,
+                    switching_kick)
 from .chain_grid import cut_at_open_ends, momentum_on_grid, profile, reconstruct, remap, remap_hermite
 from .noc import resistance
 
@@ -78,6 +79,9 @@ class LagrangianState:
         Length of the previous step (0 at t = 0, where u is u^0).
     left, right : str
         End kinds of the chain (FREE, WALL, ZERO_GRADIENT, EXTRAPOLATED).
+    theta : ndarray, shape (N,), optional
+        Each cell's share of K_pass in the last step's kick (None: K_act everywhere,
+        as at t = 0).  A cell at rest keeps it (`Lagrangian._kick`).
     """
 
     b: np.ndarray
@@ -85,6 +89,7 @@ class LagrangianState:
     lag: float = 0.0
     left: str = FREE
     right: str = FREE
+    theta: np.ndarray | None = None
 
 
 class Lagrangian(Backend):
@@ -126,6 +131,7 @@ class Lagrangian(Backend):
         self.viscosity = float(o["viscosity"] or 0.0)
         self.paper = bool(o["paper_scheme"])
         self.q = 0.0 if self.paper else float(o["shock_viscosity"])
+        self._controlled = o["dt"] is None and not self.paper
         lo, hi = p.initial.support
         lo, hi = max(lo, p.x_min), min(hi, p.x_max)
         if not hi > lo:
@@ -140,6 +146,23 @@ class Lagrangian(Backend):
         volume = np.asarray(hint, dtype=float)
         if not volume.sum() > 0.0:
             raise SceneError("release", "holds no material (zero thickness everywhere)")
+        # The chain spans the material only: empty cells at its ends (a table whose
+        # first or last points have h = 0) would be margins with nothing in them.
+        wet = np.flatnonzero(volume > 0.0)
+        if wet[0] > 0 or wet[-1] < self.cells - 1:
+            lo, hi = float(b0[wet[0]]), float(b0[wet[-1] + 1])
+            self.support = (lo, hi)
+            b0 = np.linspace(lo, hi, self.cells + 1)
+            volume = np.asarray(p.initial.integrals(b0)[0], dtype=float)
+        # One body only: empty cells inside the chain have no mass and no margins, and
+        # the nodes next to them are not margins either, so such cells close up or
+        # blow apart (the step collapsed).  Refused before the run.
+        empty = np.flatnonzero(~(volume > 0.0))
+        if empty.size:
+            j = int(empty[0])
+            raise SceneError(
+                "release", f"holds separate bodies (no material between x = {b0[j]:.6g} and "
+                f"{b0[j + 1]:.6g}): the lagrangian solver moves one body; use noc or noc-ft")
         # Each side: how the domain boundary acts ("wall", "open": material may leave,
         # nothing enters; "inflow": material enters) and the chain's end kind at t = 0.
         # The material goes on beyond an end where it reaches it at a finite depth (a
@@ -198,6 +221,7 @@ class Lagrangian(Backend):
         self.total = float(self.volume.sum())
         self._grid_edges = p.edges
         self._grid_cache = None
+        self._volume_cache = None
         #: Volume outside the domain at t = 0 (the inflow material).
         self._outside0 = {"left": float(vl.sum()), "right": float(vr.sum())}
 
@@ -241,52 +265,92 @@ class Lagrangian(Backend):
     def step(self, state, dt):
         p = self.problem
         left, right = self._released(state)
-        u_half = self._kick(state.b, state.u, 0.5 * (state.lag + dt), left, right)
+        u_half, theta = self._kick(state.b, state.u, 0.5 * (state.lag + dt), left, right, state.theta)
         b = state.b + dt * u_half
         # A margin that reaches a wall stops on it (the material piles against it).
         if self.side["left"] == "wall" and left == FREE and b[0] <= p.x_min:
             b[0], u_half[0], left = p.x_min, 0.0, WALL
         if self.side["right"] == "wall" and right == FREE and b[-1] >= p.x_max:
             b[-1], u_half[-1], right = p.x_max, 0.0, WALL
+        # The step length comes from the lagged velocities; a kick that closes a cell
+        # far faster (a fast impact on a wall: the cell against it is compressed
+        # before its pressure can answer) would invert it, and a margin that reaches a wall is put on
+        # it with the nodes behind it possibly beyond.  Such a step is taken again,
+        # shorter: no cell loses more than half its width in one step.  (Not with a
+        # fixed `dt` or the published scheme: their steps are the user's.)
+        w0, w1 = np.diff(state.b), np.diff(b)
+        if self._controlled and np.any(w1 < 0.5 * w0):
+            j = int(np.argmin(w1 / w0))
+            raise StepRejected(0.5 * dt, f"material cell {j + 1} would close by more than half "
+                                          f"in one step (x = {0.5 * (b[j] + b[j + 1]):.6g})")
         # Material that went on beyond an open end and has come inside now has an
         # edge next to vacuum: a margin.
         if self.side["left"] == "open" and left in (ZERO_GRADIENT, EXTRAPOLATED) and b[0] > p.x_min:
             left = FREE
         if self.side["right"] == "open" and right in (ZERO_GRADIENT, EXTRAPOLATED) and b[-1] < p.x_max:
             right = FREE
-        return LagrangianState(b, u_half, float(dt), left, right)
+        return LagrangianState(b, u_half, float(dt), left, right, theta)
+
+    def _volumes(self, state):
+        """The chain cut at the open ends, h on the grid and the volume that crossed each end.
+
+        Computed once per state.  Needs no velocities (the cut does not depend on
+        them), so the driver's budget, which asks every step, costs no extra kick.
+
+        Returns
+        -------
+        b, volume, ends, slopes, h, inflow_left, inflow_right
+            The chain inside the domain, its node values of h (None for the
+            piecewise-constant output), the cell averages on the grid and the volume
+            that has crossed each end.
+        """
+        cached = self._volume_cache
+        if cached is not None and cached[0] is state:
+            return cached[1]
+        p = self.problem
+        b, _, volume, ends, gone = cut_at_open_ends(state.b, state.u, self.volume, Ends(state.left, state.right),
+                                                    p.x_min, p.x_max, self.side["left"] == "open",
+                                                    self.side["right"] == "open")
+        edges = self._grid_edges
+        hn = None
+        if volume.size == 0:
+            hint = np.zeros(p.cells)
+            below = above = 0.0
+        elif self.paper:
+            hint, below, above = remap(b, volume / np.diff(b), edges)
+        else:
+            hn = reconstruct(b, volume / np.diff(b), ends)
+            hint, below, above = remap_hermite(b, volume, hn, edges)
+        # F is monotone, so only rounding could make a difference negative.
+        hint = np.maximum(hint, 0.0)
+        result = (b, volume, ends, hn, hint / p.dx, self._outside0["left"] - below - gone["left"],
+                  self._outside0["right"] - above - gone["right"])
+        self._volume_cache = (state, result)
+        return result
 
     def _gridded(self, state):
         """The state on the grid as `observe` reports it, computed once per state.
 
-        Returns b, h, m, inflow_left, inflow_right: the chain inside the domain, the
-        cell averages on the grid and the volume that has crossed each end (the
-        driver's budget and the per-step accumulators ask for these every step).
+        Returns b, volume, u0, h, m, inflow_left, inflow_right: the chain inside the
+        domain, the velocities at t^n, the cell averages on the grid and the volume
+        that has crossed each end.
         """
         cached = self._grid_cache
         if cached is not None and cached[0] is state:
             return cached[1]
         p = self.problem
+        b, volume, ends, hn, h, inflow_left, inflow_right = self._volumes(state)
         u0 = self.synchronised(state)
-        b, u, volume, ends, gone = cut_at_open_ends(state.b, u0, self.volume, Ends(state.left, state.right),
-                                                    p.x_min, p.x_max, self.side["left"] == "open",
-                                                    self.side["right"] == "open")
-        edges = self._grid_edges
+        _, u, _, _, _ = cut_at_open_ends(state.b, u0, self.volume, Ends(state.left, state.right),
+                                         p.x_min, p.x_max, self.side["left"] == "open",
+                                         self.side["right"] == "open")
         if volume.size == 0:
-            hint = mint = np.zeros(p.cells)
-            below = above = 0.0
+            mint = np.zeros(p.cells)
         elif self.paper:
-            h = volume / np.diff(b)
-            hint, below, above = remap(b, h, edges)
-            mint, _, _ = remap(b, h * 0.5 * (u[:-1] + u[1:]), edges)
+            mint, _, _ = remap(b, volume / np.diff(b) * 0.5 * (u[:-1] + u[1:]), self._grid_edges)
         else:
-            hn = reconstruct(b, volume / np.diff(b), ends)
-            hint, below, above = remap_hermite(b, volume, hn, edges)
-            mint = momentum_on_grid(b, volume, hn, u, edges)
-        # F is monotone, so only rounding could make a difference negative.
-        hint = np.maximum(hint, 0.0)
-        result = (b, volume, u0, hint / p.dx, mint / p.dx, self._outside0["left"] - below - gone["left"],
-                  self._outside0["right"] - above - gone["right"])
+            mint = momentum_on_grid(b, volume, hn, u, self._grid_edges)
+        result = (b, volume, u0, h, mint / p.dx, inflow_left, inflow_right)
         self._grid_cache = (state, result)
         return result
 
@@ -308,7 +372,7 @@ class Lagrangian(Backend):
                            native=native)
 
     def boundary_volumes(self, state):
-        return self._gridded(state)[5:7]
+        return self._volumes(state)[5:7]
 
     def grid_state(self, state):
         return self._gridded(state)[3:5]
@@ -371,7 +435,7 @@ class Lagrangian(Backend):
         """Node velocities at t^n: the closing half kick of the last step."""
         if state.lag == 0.0:
             return state.u.copy()
-        return self._kick(state.b, state.u, 0.5 * state.lag, state.left, state.right)
+        return self._kick(state.b, state.u, 0.5 * state.lag, state.left, state.right, state.theta)[0]
 
     def _released(self, state):
         """End kinds for the next kick: a node held on a wall lets go when it would move off it.
@@ -403,7 +467,12 @@ class Lagrangian(Backend):
                     right = FREE
         return left, right
 
-    def _kick(self, b, u, duration, left, right):
+    def _kick(self, b, u, duration, left, right, resting_theta=None):
+        """Node velocities after a kick of `duration`, and each cell's share of K_pass.
+
+        `resting_theta` is the previous kick's K of each cell, which a cell whose two
+        nodes are at rest keeps.
+        """
         p = self.problem
         ends = Ends(left, right)
         coef_b = self.physics.coefficients(b)
@@ -438,6 +507,16 @@ class Lagrangian(Backend):
             # A cell whose material is at rest takes K_act, as noc's default k_rest.
             held = (u[1:] == 0.0) & (u[:-1] == 0.0)
             new, theta = switching_kick(u, a0, dl, dr, limit, duration, held)
+            # K_pass where a cell shrinks even with it, K_act where it stretches even
+            # with K_act, and in between the K that keeps it rigid (`reactive_kick`).
+            # With the two bounds only, cells behind a stopping front took K_act and
+            # problem 3's deposit came out 7 % of its travel short of noc's.  A cell
+            # at rest keeps the K it came to rest with: the pressure that holds a pile
+            # (giving it K_act, as noc's k_rest, let a pile held by a wall on a slope
+            # steeper than delta slide again once it stopped, and creep); a release
+            # at rest starts with K_act everywhere, so a step still slumps as noc's.
+            kept = np.zeros(len(theta)) if resting_theta is None else resting_theta
+            new, theta = reactive_kick(u, a0, dl, dr, limit, duration, held, np.where(held, kept, theta))
         else:
             theta = passive if coef_b.switching else np.zeros(len(b) - 1)
             accel = a0.copy()
@@ -470,7 +549,7 @@ class Lagrangian(Backend):
                 if t > 0.0 and (1.0 - t) * new[j] + t * new[j + 1] < 0.0:
                     new[j + 1] = -(1.0 - t) * new[j] / t
                 new[j + 1:] = np.maximum.accumulate(new[j + 1:])
-        return new
+        return new, np.asarray(theta, dtype=float).copy()
 
     def _escape_speed(self, b, u, coef_b, theta, ends):
         """Free margins no faster than u + 2 sqrt(beta h) at the inner node (front; tail mirrored)."""
