@@ -71,6 +71,16 @@ LAGRANGIAN_WALL = {**_plane(5.0, 5.0), "boundaries": {"left": "free", "right": "
                    "release": {"kind": "cap", "half_length": 1.0, "centre": 1.0, "height": 1.0,
                                "velocity": 1.0},
                    "output": {"times": [0.0, 2.0, 4.0]}}
+#: Two bodies released less than a cell apart (noc-ft lost 0.3 of a unit of mass of
+#: 5.6 before they were made one body at release).
+TWO_CLOSE = {"scene": {"units": "dimensionless", "title": "example"},
+             "domain": {"x_min": 0.0, "x_max": 10.0, "cells": 16},
+             "topography": {"kind": "runout", "inclination": 25.0, "transition_start": 5.0, "transition_end": 6.0},
+             "material": {"basal_friction": 5.0, "internal_friction": 5.0},
+             "boundaries": {"left": "free", "right": "free"},
+             "release": {"kind": "table", "points": {"x": [2.5, 5.0, 5.00000001, 5.62499999, 5.625, 8.125],
+                                                     "h": [1.0, 1.0, 0.0, 0.0, 1.0, 1.0]}},
+             "output": {"times": [0.0, 0.5, 1.0]}}
 STATIC_PILE = {**_plane(28.0, 28.0, 0.0, 15.0), "boundaries": {"left": "free", "right": "free"},
                "release": {"kind": "table", "points": {"x": [1.0, 4.925527104892385, 8.496347895107615,
                                                              12.421875], "h": [0.0, 1.0, 1.0, 0.0]}},
@@ -94,7 +104,7 @@ def _cases(prop):
 
 @st.composite
 def scenes(draw):
-    """A dimensionless scene: plane or run-out, a cap or a dam break, any ends."""
+    """A dimensionless scene: plane or run-out, a cap, a dam break or two separate bodies, any ends."""
     length = draw(st.floats(10.0, 40.0))
     cells = draw(st.integers(16, 48))
     delta = draw(st.floats(5.0, 35.0))
@@ -105,7 +115,24 @@ def scenes(draw):
         start = draw(st.floats(0.4, 0.6)) * length
         topo = {"kind": "runout", "inclination": draw(st.floats(25.0, 45.0)),
                 "transition_start": start, "transition_end": start + draw(st.floats(1.0, 0.2 * length))}
-    if draw(st.booleans()):
+    kind = draw(st.sampled_from(["cap", "riemann", "two blocks"]))
+    if kind == "two blocks":
+        # Two separate bodies (a gap of dry bed between them), each a block or a
+        # tapered table: they may meet, leave through an end, or stay apart.
+        a = draw(st.floats(0.05, 0.3)) * length
+        b = a + draw(st.floats(0.1, 0.25)) * length
+        c = b + draw(st.floats(0.05, 0.2)) * length
+        d = min(c + draw(st.floats(0.1, 0.25)) * length, 0.95 * length)
+        taper = draw(st.sampled_from([0.0, 0.01, 0.5]))
+        h1, h2 = draw(st.floats(0.2, 1.5)), draw(st.floats(0.2, 1.5))
+        if taper:
+            x = [a - taper, a, b, b + taper, c - taper, c, d, d + taper]
+            h = [0.0, h1, h1, 0.0, 0.0, h2, h2, 0.0]
+        else:     # a jump at each end, 0 between the bodies
+            x = [a, b, b + 1e-9 * length, c - 1e-9 * length, c, d]
+            h = [h1, h1, 0.0, 0.0, h2, h2]
+        release = {"kind": "table", "points": {"x": x, "h": h}}
+    elif kind == "cap":
         half = draw(st.floats(1.0, 0.25 * length))
         release = {"kind": "cap", "half_length": half,
                    "centre": draw(st.floats(half, length - half)),
@@ -163,6 +190,7 @@ def _scale(ds):
 @given(doc=scenes(), options=options)
 @example(doc=LAGRANGIAN_WALL, options={})
 @example(doc=FREE_ENTERS, options={})
+@example(doc=TWO_CLOSE, options={})
 def test_budget_closes_with_the_crossings(solver, doc, options):
     ds = _run(doc, solver, options)
     residual = ds.mass - ds.mass[0] - ds.mass_inflow_left - ds.mass_inflow_right

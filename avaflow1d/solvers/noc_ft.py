@@ -248,10 +248,22 @@ class NocFt(Noc):
                 rows.append(row)
         table = np.array(rows).reshape(len(rows), F.MF_SIZE)
         order = np.argsort(table[:, F.MF_X], kind="stable")
-        self._kind_notes = [notes[k][1] for k in order]
+        table, notes = table[order], [notes[k] for k in order]
+        # Bodies released closer than the margins' room are one body for the grid
+        # (the rule of `_topology` for bodies that meet): their facing margins are
+        # not tracked, and the material between them is the interior's.
+        keep = np.ones(len(table), bool)
+        for j in range(len(table) - 1):
+            if table[j, F.MF_SIGMA] > 0 > table[j + 1, F.MF_SIGMA] and \
+                    table[j + 1, F.MF_X] - table[j, F.MF_X] < 2 * _ROOM * dx:
+                keep[j] = keep[j + 1] = False
+                untracked.append(f"front at x = {table[j, F.MF_X]:.6g} and tail at x = {table[j + 1, F.MF_X]:.6g}: "
+                                 f"the bodies are released fewer than {2 * _ROOM} cells apart (one body for the grid)")
+        gone = {float(x) for x in table[~keep, F.MF_X]}
+        self._kind_notes = [n[1] for n, k in zip(notes, keep) if k]
         # (margin, foot) of each margin born at a taper the grid cannot see.
-        self._taper_feet = feet
-        return table[order], untracked
+        self._taper_feet = [(x, foot) for x, foot in feet if float(x) not in gone]
+        return table[keep], untracked
 
     # -- protocol --------------------------------------------------------------------
     def initial_state(self):
