@@ -12,7 +12,10 @@ noc (MC) on fine grids, computed by `benchmarks/rest_reference.py`:
 | 8 m, delta 24, phi 32, tail | -22.770 | -23.506 | -24.180 | -24.285 | -24.420 |
 
 The sequences are not monotone (or converge at order ~0.1-0.4), so Richardson
-extrapolation is not meaningful; the 32000-cell value is the reference.  The tracked
+extrapolation is not meaningful; the 32000-cell value is the reference.  A model of
+the stopping (parcels of the decelerating Ritter fan stop where their u reaches 0;
+docs/front_tracking.md, section 11) puts the h = 1e-3 h0 edge at 1.811 c0^2 / (mu g):
+18.604 and -24.349 m, within 0.08 m of these.  The tracked
 margin itself stops at the exact 2 c0^2 / (mu g) of the frictional dam break's tip
 (c0 = sqrt(beta h0), mu g = g tan(delta)), ahead of the 5 mm contour.
 """
