@@ -111,17 +111,17 @@ def run_edges(ds):
 
 
 def extent(x, h, threshold):
-    """Outermost positions where h >= threshold: (tail, front), NaN where h < threshold everywhere.
+    """Outermost positions where h exceeds threshold: (tail, front), NaN where it nowhere does.
 
     The same definition for every backend (a captured run, a tracked one, the
-    Lagrangian one on its output grid): h is linear between the centres x, and
-    the extent ends where that line crosses `threshold` beyond the outermost
-    centres with h >= threshold (at the outermost centre when it is the domain's).
+    Lagrangian one on its output grid): noc's `margins_by_threshold`, h linear
+    between the centres x, at each time of a Dataset's h; an extent that reaches
+    the outermost centre ends there.
 
     Parameters
     ----------
     x : ndarray, shape (n,)
-        Increasing cell centres.
+        Uniform, increasing cell centres.
     h : ndarray, shape (..., n)
         Thickness; leading axes (time) are kept.
     threshold : float
@@ -131,16 +131,10 @@ def extent(x, h, threshold):
     -------
     tail, front : ndarray, shape (...)
     """
+    from .solvers.noc import margins_by_threshold
+
     x = np.asarray(x, dtype=float)
     h = np.asarray(h, dtype=float)
-    flat = h.reshape(-1, h.shape[-1])
-    tail = np.full(flat.shape[0], np.nan)
-    front = np.full(flat.shape[0], np.nan)
-    for k, row in enumerate(flat):
-        wet = np.flatnonzero(row >= threshold)
-        if wet.size == 0:
-            continue
-        i, j = wet[-1], wet[0]
-        front[k] = x[i] if i + 1 == x.size else x[i] + (x[i + 1] - x[i]) * (row[i] - threshold) / (row[i] - row[i + 1])
-        tail[k] = x[j] if j == 0 else x[j] - (x[j] - x[j - 1]) * (row[j] - threshold) / (row[j] - row[j - 1])
-    return tail.reshape(h.shape[:-1]), front.reshape(h.shape[:-1])
+    pairs = [margins_by_threshold(x, row, threshold, x[0], x[-1]) for row in h.reshape(-1, h.shape[-1])]
+    tail, front = (np.array(v, dtype=float).reshape(h.shape[:-1]) for v in zip(*pairs))
+    return tail, front

@@ -83,17 +83,22 @@ def test_block_margins_leave_at_once_and_stay_exact(cells):
     ft = avaflow1d.run(dam_scene(BLOCK, -1000, 1000, cells, "noc-ft", times))
     noc = avaflow1d.run(dam_scene(BLOCK, -1000, 1000, cells, "noc", times))
     sc = dam_scene(BLOCK, -1000, 1000, cells, "noc-ft", times)
-    dx = sc.domain.dx
     assert budget(ft) <= 1e-12 and float(ft.h.min()) >= 0.0
     # The front leaves at its Riemann speed, not by accelerating from rest.
     assert float(ft.u_front.sel(time=0.25)) == pytest.approx(2 * C0, rel=1e-12)
-    for t in times[2:]:
+    assert_two_ritter_margins(ft, noc, sc.domain.edges, times[2:])
+
+
+def assert_two_ritter_margins(ft, noc, edges, times):
+    """Margins of the block [-200, 200] m within 0.5 dx of +-(200 m + 2 c0 t) and h's
+    L1 error no larger than noc's: until the inner heads meet (t = 20.2 s) the profile
+    is two Ritter solutions."""
+    dx = edges[1] - edges[0]
+    for t in times:
         x = 200.0 + 2 * C0 * t
         assert abs(float(ft.x_front.sel(time=t)) - x) <= 0.5 * dx
         assert abs(float(ft.x_tail.sel(time=t)) + x) <= 0.5 * dx
-        # Until the inner heads meet (t = 20.2 s) the profile is two Ritter solutions.
-        exact = np.minimum(ritter_averages(sc.domain.edges, t, 200.0),
-                           ritter_averages(sc.domain.edges, t, -200.0, side=-1))
+        exact = np.minimum(ritter_averages(edges, t, 200.0), ritter_averages(edges, t, -200.0, side=-1))
         assert l1(ft, t, exact) <= l1(noc, t, exact)
 
 
@@ -198,17 +203,9 @@ def test_block_with_a_taper_the_grid_cannot_see_is_a_jump(cells):
     times = (0.0, 5.0, 10.0, 15.0)
     ft = avaflow1d.run(taper_block(0.01, cells))
     noc = avaflow1d.run(taper_block(0.01, cells, "noc"))
-    sc = taper_block(0.01, cells)
-    dx = sc.domain.dx
     assert budget(ft) <= 1e-12 and float(ft.h.min()) >= 0.0
     assert ft.attrs["front_tracking"].count("a jump in the cells") == 2
-    for t in times[1:]:
-        x = 200.0 + 2 * C0 * t
-        assert abs(float(ft.x_front.sel(time=t)) - x) <= 0.5 * dx
-        assert abs(float(ft.x_tail.sel(time=t)) + x) <= 0.5 * dx
-        exact = np.minimum(ritter_averages(sc.domain.edges, t, 200.0),
-                           ritter_averages(sc.domain.edges, t, -200.0, side=-1))
-        assert l1(ft, t, exact) <= l1(noc, t, exact)
+    assert_two_ritter_margins(ft, noc, taper_block(0.01, cells).domain.edges, times[1:])
 
 
 #: Fronts at t = 5, 10, 15 s of the tapered block (width in cells of the tested grid):
@@ -298,7 +295,7 @@ def _ridge_doc(cells):
 
 
 def test_a_body_split_by_a_ridge_gets_two_new_margins():
-    """The crest's layer falls below 1e-3 of the largest thickness over 8 cells: a front
+    """The crest's layer falls below 1e-3 of the body's largest thickness over 8 cells: a front
     and a tail are born there and tracked (before: an interior film of 1e-8 m on the
     crest moving at 5 m/s, never said)."""
     ds = avaflow1d.run(load_scene_dict(_ridge_doc(300)))
@@ -336,5 +333,5 @@ def test_a_surge_that_overtakes_a_fan_front_is_said_and_captured():
     assert 8.0 < t_caught < 9.5
     assert budget(ds) <= 1e-12 and float(ds.h.min()) >= 0.0
     assert float(ds.x_front.sel(time=5.0)) == pytest.approx(200.0 + 2 * math.sqrt(G * 5.0) * 5.0, rel=1e-9)
-    # plain noc at 12800 cells: 1410.1 m (h = 1e-6 h0); the captured front at 800 cells: 1374.
+    # plain noc at 12800 cells: 1410.1 m (h = 1e-6 h0); the captured front at 800 cells: about 1375.
     assert 1360.0 < float(ds.x_front.sel(time=35.0)) < 1420.0

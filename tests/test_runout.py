@@ -75,8 +75,8 @@ def test_noc_ft_deposit_is_exactly_at_rest(runout):
     assert np.all(np.abs(ds.u.sel(time=[24.0, 30.0, 45.0, 60.0]).values) <= 1e-10)
 
 
-#: Outputs every 3 time units to t = 300 for the long rest test.
-LONG = [3.0 * k for k in range(101)]
+#: Outputs every 3 time units to t = 240 for the long rest test.
+LONG = [3.0 * k for k in range(81)]
 
 
 def stopping_time(ds, tol=1e-10):

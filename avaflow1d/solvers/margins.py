@@ -221,17 +221,13 @@ def tip_momentum(a, b, d, content, u_margin, beta, held=False):
          0.2386191860831969, 0.6612093864662645, 0.9324695142031521)
     w = (0.1713244923791704, 0.3607615730481386, 0.4679139345726910,
          0.4679139345726910, 0.3607615730481386, 0.1713244923791704)
+    # sqrt(q) is capped where friction stops the material: 2 sqrt(beta q) <= u_margin.
+    cap = 0.5 * u_margin / math.sqrt(beta) if held and u_margin >= 0.0 and beta > 0.0 else math.inf
     acc = 0.0
-    if held and u_margin >= 0.0:
-        for k in range(6):
-            s = 0.5 * d * (x[k] + 1.0)
-            q = max(scale * (a * s + b * s * s), 0.0)
-            acc += w[k] * q * min(2.0 * math.sqrt(beta * q), u_margin)
-        return content * u_margin - 0.5 * d * acc
     for k in range(6):
         s = 0.5 * d * (x[k] + 1.0)
         q = max(scale * (a * s + b * s * s), 0.0)
-        acc += w[k] * q * math.sqrt(q)
+        acc += w[k] * q * min(math.sqrt(q), cap)
     return content * u_margin - 2.0 * math.sqrt(beta) * 0.5 * d * acc
 
 

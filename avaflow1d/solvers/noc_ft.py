@@ -50,7 +50,7 @@ _SEPARATION = 1e-3
 #: the grid, a jump: its margin is born at finite depth (docs/front_tracking.md,
 #: "Two kinds of margins").
 TAPER_CELLS = 1.0
-#: A body splits where a layer inside it is thinner than _SEPARATION of the largest
+#: A body splits where a layer inside it is thinner than _SEPARATION of its largest
 #: thickness over at least this many cells (two margins closer than 2 _ROOM + 1
 #: cells would merge again).
 _GAP = 2 * _ROOM + 2
@@ -213,22 +213,21 @@ class NocFt(Noc):
                 row[F.MF_SIGMA], row[F.MF_X] = sigma, edge
                 he = ini.edge_thickness(edge, sigma)
                 ue = float(ini.u(np.array([edge - sigma * 1e-9 * dx]))[0])
-                side = "front" if sigma > 0 else "tail"
                 width, h_top, u_top = ini.taper(edge, sigma)
                 if he > 0.0:
-                    notes.append((edge, f"{side}: h jumps to 0 at the edge"))
+                    notes.append("h jumps to 0 at the edge")
                 elif width <= TAPER_CELLS * dx:
                     # A taper the grid cannot see is a jump to it: the margin is born at
                     # finite depth, where the taper's front runs from.
-                    notes.append((edge, f"{side}: taper {width:.3g} <= {TAPER_CELLS:g} dx = "
-                                        f"{TAPER_CELLS * dx:.3g}, a jump in the cells"))
+                    notes.append(f"taper {width:.3g} <= {TAPER_CELLS:g} dx = {TAPER_CELLS * dx:.3g}, "
+                                 f"a jump in the cells")
                     he, ue = h_top, u_top
-                    feet.append((edge - sigma * (1.0 + TAPER_LAG) * width, edge))
-                    edge = edge - sigma * (1.0 + TAPER_LAG) * width
+                    foot, edge = edge, edge - sigma * (1.0 + TAPER_LAG) * width
+                    feet.append((edge, foot))
                     row[F.MF_X] = edge
                 else:
-                    notes.append((edge, f"{side}: h vanishes at the edge" + (
-                        "" if math.isinf(width) else f" (taper {width:.3g} = {width / dx:.3g} dx in the cells)")))
+                    notes.append("h vanishes at the edge" + (
+                        "" if math.isinf(width) else f" (taper {width:.3g} = {width / dx:.3g} dx in the cells)"))
                 if he > 0.0:
                     c = self.physics.coefficients(np.array([edge]))
                     beta = float(c.beta_act[0])
@@ -260,7 +259,7 @@ class NocFt(Noc):
                 untracked.append(f"front at x = {table[j, F.MF_X]:.6g} and tail at x = {table[j + 1, F.MF_X]:.6g}: "
                                  f"the bodies are released fewer than {2 * _ROOM} cells apart (one body for the grid)")
         gone = {float(x) for x in table[~keep, F.MF_X]}
-        self._kind_notes = [n[1] for n, k in zip(notes, keep) if k]
+        self._kind_notes = [n for n, k in zip(notes, keep) if k]
         # (margin, foot) of each margin born at a taper the grid cannot see.
         self._taper_feet = [(x, foot) for x, foot in feet if float(x) not in gone]
         return table[keep], untracked
@@ -272,11 +271,8 @@ class NocFt(Noc):
         for x, foot in self._taper_feet:
             # The taper's material beyond the margin cell joins it: the cells beyond a
             # margin cell are empty, and the mass is the release's exactly.
-            # The margin cell holds the margin with material on its inner side.
-            sigma = 1.0 if foot > x else -1.0
-            j = math.ceil((x - p.x_min) / self.dx) - 1 if sigma > 0 else math.floor((x - p.x_min) / self.dx)
-            k = math.ceil((foot - p.x_min) / self.dx) - 1 if sigma > 0 else math.floor((foot - p.x_min) / self.dx)
-            j, k = min(max(j, 0), len(h) - 1), min(max(k, 0), len(h) - 1)
+            sigma = 1 if foot > x else -1
+            j, k = (min(max(self._cell(v, sigma), 0), len(h) - 1) for v in (x, foot))
             lo, hi = (j + 1, k + 1) if k > j else (k, j)
             if hi > lo:
                 h[j] += h[lo:hi].sum()
@@ -313,7 +309,7 @@ class NocFt(Noc):
             side = "front" if row[F.MF_SIGMA] > 0 else "tail"
             how = ("born at finite depth: Riemann start, carried velocity" if row[F.MF_KIND] == F.KIND_FAN
                    else "edge: fitted velocity")
-            kinds.append(f"{side} at x = {row[F.MF_X]:.6g} tracked from t = 0 ({how}; {note.split(': ', 1)[1]})")
+            kinds.append(f"{side} at x = {row[F.MF_X]:.6g} tracked from t = 0 ({how}; {note})")
         text = "; ".join(kinds + [f"not tracked: {u}" for u in self._untracked]
                          + [e for _, e in self._events]) or "no margin"
         return {"front_tracking": text}
@@ -532,10 +528,8 @@ class NocFt(Noc):
         F, p, dx = self._F, self.problem, self.dx
         marg = state.margins
         n = len(state.h)
-        x0 = p.x_min - 0.5 * dx
         keep = np.ones(len(marg), bool)
-        P = [(_geometry.locate(marg[j, F.MF_X], int(marg[j, F.MF_SIGMA]), x0, dx)[0] - 1)
-             for j in range(len(marg))]
+        P = [self._cell(marg[j, F.MF_X], int(marg[j, F.MF_SIGMA])) for j in range(len(marg))]
         for j in range(len(marg)):
             s = marg[j, F.MF_SIGMA]
             # A margin in the boundary cell moving towards the boundary: the material
@@ -574,26 +568,31 @@ class NocFt(Noc):
         state = self._separations(state, state.margins)
         return self._surges(self._splits(state))
 
+    def _cell(self, x, sigma):
+        """Array index of the cell of a margin at x (`margins.locate`: material on its
+        inner side)."""
+        return _geometry.locate(x, sigma, self.problem.x_min - 0.5 * self.dx, self.dx)[0] - 1
+
     def _overtaken(self, state):
-        """True where material two and three cells behind a fan's margin moves outward
-        faster than the margin: a surge has caught the rarefaction tip."""
-        F, dx = self._F, self.dx
+        """Rows of the fans whose material two or three cells behind the margin moves
+        outward faster than the margin: a surge has caught the rarefaction tip."""
+        F = self._F
         marg, h, m = state.margins, state.h, state.m
         n = len(h)
-        for row in marg:
+        caught = []
+        for k, row in enumerate(marg):
             if row[F.MF_KIND] != F.KIND_FAN:
                 continue
             s = int(row[F.MF_SIGMA])
-            P = min(max(int((row[F.MF_X] - self.problem.x_min) // dx), 0), n - 1)
+            P = self._cell(row[F.MF_X], s)
             if not _ROOM < P < n - 1 - _ROOM:
                 continue      # the boundary's cells: `_topology` retires it there
-            for i in (P - 2 * s, P - 3 * s):
-                # (Behind a rarefaction tip u = u_F - 2 sqrt(beta h) < u_F; the margin
-                # allows for the under-resolved tip's few per cent.)
-                if 0 <= i < n and h[i] > 0.0 and s * m[i] / h[i] > s * row[F.MF_U] + _SURGE * (
-                        abs(row[F.MF_U]) + math.sqrt(row[F.MF_BETA] * row[F.MF_HE])):
-                    return True
-        return False
+            # (Behind a rarefaction tip u = u_F - 2 sqrt(beta h) < u_F; the margin
+            # allows for the under-resolved tip's few per cent.)
+            slack = _SURGE * (abs(row[F.MF_U]) + math.sqrt(row[F.MF_BETA] * row[F.MF_HE]))
+            if any(h[i] > 0.0 and s * m[i] / h[i] > s * row[F.MF_U] + slack for i in (P - 2 * s, P - 3 * s)):
+                caught.append(k)
+        return caught
 
     def _surges(self, state):
         """A fan whose tip a surge has caught (`_overtaken`) is captured from then on.
@@ -604,32 +603,29 @@ class NocFt(Noc):
         section 11); the captured front is noc's.
         """
         F = self._F
-        if not self._overtaken(state):
+        caught = self._overtaken(state)
+        if not caught:
             return state
         marg = state.margins
-        keep = np.ones(len(marg), bool)
-        for k, row in enumerate(marg):
-            if row[F.MF_KIND] == F.KIND_FAN and self._overtaken(replace(state, margins=row[None, :])):
-                keep[k] = False
-                self._event(state.t, f"{'front' if row[F.MF_SIGMA] > 0 else 'tail'} at x = {row[F.MF_X]:.6g} "
-                                     f"overtaken by a faster surge at t = {state.t:.6g}: captured from then on")
-        return self._summarise(replace(state, margins=marg[keep]))
+        for k in caught:
+            self._event(state.t, f"{'front' if marg[k, F.MF_SIGMA] > 0 else 'tail'} at x = {marg[k, F.MF_X]:.6g} "
+                                 f"overtaken by a faster surge at t = {state.t:.6g}: captured from then on")
+        return self._summarise(replace(state, margins=np.delete(marg, caught, axis=0)))
 
     def _gap(self, state):
         """(first, last) cells of the widest run of at least _GAP cells inside one body
-        where h < _SEPARATION of the largest thickness, with material on both sides and
+        where h < _SEPARATION of the body's largest thickness, with material on both sides and
         _ROOM cells between the run and each margin cell; None if there is none."""
-        F, dx = self._F, self.dx
+        F = self._F
         marg, h = state.margins, state.h
         n = len(h)
         if len(marg) == 0:
             return None
-        thin = h < _SEPARATION * h.max()
-        if not thin.any():
-            return None
-        # The cells of each body: from its tail's margin cell (or x_min) to its front's.
-        cells = [int((x - self.problem.x_min) // dx) for x in marg[:, F.MF_X]]
-        sig = marg[:, F.MF_SIGMA]
+        # The cells of each body: from its tail's cell (or x_min) to its front's (the
+        # cell a margin on a face belongs to does not matter: the search keeps _ROOM
+        # cells off each margin).
+        sig = marg[:, F.MF_SIGMA].tolist()
+        cells = ((marg[:, F.MF_X] - self.problem.x_min) // self.dx).astype(np.int64).tolist()
         starts = ([0] if sig[0] > 0 else []) + [c for c, q in zip(cells, sig) if q < 0]
         ends = [c for c, q in zip(cells, sig) if q > 0] + ([n - 1] if sig[-1] < 0 else [])
         best = None
@@ -637,8 +633,12 @@ class NocFt(Noc):
             lo, hi = a + _ROOM + 1, b - _ROOM - 1
             if hi - lo < _GAP:
                 continue
-            seg = thin[lo:hi + 1]
-            if not seg.any() or seg.all():
+            inner = h[lo:hi + 1]
+            threshold = _SEPARATION * h[a:b + 1].max()
+            if not inner.min() < threshold:
+                continue          # the usual case: one reduction, no split
+            seg = inner < threshold
+            if seg.all():
                 continue
             # Runs of thin cells with a wet cell on each side (inside the segment).
             edges = np.flatnonzero(np.diff(np.concatenate([[0], seg.astype(np.int8), [0]])))
@@ -675,7 +675,7 @@ class NocFt(Noc):
             rows.append(row)
         marg = np.vstack([state.margins] + [r[None, :] for r in rows])
         marg = marg[np.argsort(marg[:, F.MF_X], kind="stable")]
-        self._event(state.t, f"a body split at t = {state.t:.6g}: h < {_SEPARATION:g} of the largest "
+        self._event(state.t, f"a body split at t = {state.t:.6g}: h < {_SEPARATION:g} of its largest "
                              f"thickness over [{p.x_min + a * dx:.6g}, {p.x_min + (b + 1) * dx:.6g}]; a front "
                              f"and a tail are born at its ends, tracked from then on")
         return self._summarise(replace(state, h=h, m=m, margins=marg, rest=None))
@@ -708,14 +708,12 @@ class NocFt(Noc):
             i1, i2 = c - s, c - 2 * s
             if not (0 <= min(c, i2) and max(c, i2) < n) or d == dx:
                 continue
-            # At order 3 the margin cell may carry the inward momentum of its own slide
-            # (it keeps the momentum its update gave it, docs/front_tracking.md section
-            # 7): a sliver sliding back into resting material joins it all the same, and
-            # that small inward momentum is dropped, as the friction holding the cells it
-            # joins would take it (margin momentum is reset, not conserved: section 5, 4).
-            # Order 2 keeps the figures of docs/rest.md until they are measured again.
-            moving = m[c] != 0.0 if self._k3 is None else s * m[c] > 0.0
-            if marg[j, F.MF_U] != 0.0 or moving or m[i1] != 0.0 or m[i2] != 0.0 or h[c] <= 0.0:
+            # The margin cell may carry the inward momentum of its own slide (it keeps
+            # the momentum its update gave it, docs/front_tracking.md section 7): a sliver
+            # sliding back into resting material joins it all the same, and that small
+            # inward momentum is dropped, as the friction holding the cells it joins
+            # would take it (margin momentum is reset, not conserved: section 5, 4).
+            if marg[j, F.MF_U] != 0.0 or s * m[c] > 0.0 or m[i1] != 0.0 or m[i2] != 0.0 or h[c] <= 0.0:
                 continue
             if not changed:
                 h, m, marg, changed = h.copy(), m.copy(), marg.copy(), True

@@ -11,7 +11,7 @@ from numba import njit
 
 from .. import kernels as K
 from ..margins import locate, margin_fit, profile_fraction, velocity_fit, wedge_fraction
-from .table import (ESCAPE, FTF_XMIN, FTI_THIRD, FTI_VCELLS, KIND_EDGE, KIND_FAN, MF_KIND,
+from .table import (ESCAPE, FTF_XMIN, FTI_VCELLS, KIND_EDGE, KIND_FAN, MF_KIND,
                     MF_SIGMA, MF_U, MF_X, OK, SHORT, _MGF, Margin)
 
 __all__ = ["margin_fits"]
@@ -64,7 +64,7 @@ def _layout(marg, nm, x0, dx, L):
 
 
 @njit(cache=True)
-def _fit(h, m, k, marg, P, d, other, x0, dx, vcells, h_dry, hold):
+def _fit(h, m, k, marg, P, d, other, x0, dx, vcells, h_dry):
     """The `Margin` of row k: its cell, the fitted profile and the outward velocity.
 
     An edge margin's velocity is fitted to its inner cells (`velocity_fit`); a
@@ -91,26 +91,18 @@ def _fit(h, m, k, marg, P, d, other, x0, dx, vcells, h_dry, hold):
         # A fan carries its velocity; an edge at rest stays at rest until its own
         # forces move it (`_keeps_course`), whatever the material behind does.
         u = s * marg[k, MF_U]
-    elif hold and inner >= 1:
-        # An edge does not move against the material next to it: the line fitted to a
-        # decelerating profile can cross 0 between the last cell and the margin, and a
-        # stopping front would then run back into its own deposit.  (hold: order 3;
-        # order 2 keeps the figures of docs/rest.md until they are measured again.)
-        u_next = s * K._velocity(h[i1], m[i1], h_dry)
-        if u * u_next < 0.0 or (u_next == 0.0 and m[i1] == 0.0 and u < 0.0):
-            u = 0.0
     if not a > 0.0:
         a = 2.0 * h[Pk] * dx / (d[k] * d[k])
     return Margin(s, Pk, s * marg[k, MF_X], s * (x0 + Pk * dx), d[k], u, u_s, a, b, inner, kind)
 
 
 @njit(cache=True)
-def _fit_all(hh, mm, marg, nm, P, d, other, x0, dx, vcells, h_dry, hold):
+def _fit_all(hh, mm, marg, nm, P, d, other, x0, dx, vcells, h_dry):
     """The `Margin` of every row as a flat array of `_MGF` values each (no list of
     records: numba would compile reflected-list code for it)."""
     mf = np.empty(nm * _MGF)
     for k in range(nm):
-        mg = _fit(hh, mm, k, marg, P, d, other, x0, dx, vcells, h_dry, hold)
+        mg = _fit(hh, mm, k, marg, P, d, other, x0, dx, vcells, h_dry)
         row = (float(mg.sigma), float(mg.P), mg.xi, mg.xi_c, mg.d, mg.u, mg.u_s, mg.a, mg.b,
                float(mg.inner), float(mg.kind))
         for f in range(_MGF):
@@ -250,8 +242,7 @@ def _fits(h, m, parity, marg, nm, fto, dx, h_dry, x_min):
     out = np.empty(nm * 8)
     for k in range(nm):
         # On the unpadded arrays: padded index P is array index P - 1.
-        mg = _fit(h, m, k, marg, P - 1, d, other - 1, x0 + dx, dx, fto[FTI_VCELLS], h_dry,
-                  fto[FTI_THIRD] != 0)
+        mg = _fit(h, m, k, marg, P - 1, d, other - 1, x0 + dx, dx, fto[FTI_VCELLS], h_dry)
         short = mg.sigma * (P[k] - other[k]) < 3 and other[k] != 0 and other[k] != L - 1
         out[8 * k], out[8 * k + 1], out[8 * k + 2], out[8 * k + 3] = mg.P, mg.xi, mg.d, mg.u
         out[8 * k + 4], out[8 * k + 5], out[8 * k + 6] = mg.u_s, mg.a, mg.b

@@ -10,8 +10,7 @@ from .. import kernels as K
 from .finish import _finish, _held_inner, _held_nodes, _margin_contents, _node_fluxes
 from .fits import _fit_all, _layout, _mg, _room
 from .slopes import _margin_slopes
-from .table import (_FLAGS, FTF_RIEMANN, FTF_XMIN, FTI_THIRD, FTI_VCELLS, MF_SIGMA, MF_U, OK,
-                    REJECT)
+from .table import _FLAGS, FTF_RIEMANN, FTF_XMIN, FTI_VCELLS, MF_SIGMA, MF_U, OK, REJECT
 
 __all__ = ["ft_substep", "ft_step", "ft_advance"]
 
@@ -36,8 +35,7 @@ def _frame(h, m, parity, marg, nm, iopt, fopt, fto, ftf):
     status = _room(marg, nm, P, other, L)
     if status != OK:
         return status, L, x0, hp, mp, P, d, other, np.empty(0)
-    mf = _fit_all(hp[1:L + 1], mp[1:L + 1], marg, nm, P, d, other, x0, dx, fto[FTI_VCELLS], h_dry,
-                  fto[FTI_THIRD] != 0)
+    mf = _fit_all(hp[1:L + 1], mp[1:L + 1], marg, nm, P, d, other, x0, dx, fto[FTI_VCELLS], h_dry)
     return status, L, x0, hp, mp, P, d, other, mf
 
 
